@@ -1,0 +1,3 @@
+find_package(benchmark REQUIRED)
+add_executable(sdv_bench bench_main.cpp bench_nn.cpp)
+target_link_libraries(sdv_bench PRIVATE sdv_project_options benchmark::benchmark)

@@ -1,0 +1,365 @@
+#pragma once
+// Multi-layer perceptron with hand-written backward pass.
+//
+// All weights and biases live in one flat parameter vector (and gradients in a second one of the
+// same layout), so Adam, Polyak averaging and serialisation are single vector operations. A layer
+// l is a view into it: W_l (out x in, column-major) followed by b_l (out).
+//
+// Activations of a batch live in a Workspace owned by the caller, sized once per batch size, so a
+// network can run at several batch sizes (training, rollouts, evaluation) and forward/backward
+// never allocate once the workspace has its size.
+#include <sdv/core/binary_io.hpp>
+#include <sdv/core/checks.hpp>
+#include <sdv/core/error.hpp>
+#include <sdv/core/rng.hpp>
+#include <sdv/core/types.hpp>
+#include <sdv/nn/activation.hpp>
+#include <sdv/nn/gemm.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace sdv::nn {
+
+/// What backward does with parameter gradients.
+enum class ParamGrad { Overwrite, Accumulate, Skip };
+
+template <class S = float>
+class Mlp {
+ public:
+  using Scalar = S;
+
+  /// Per-batch activations and gradient buffers for one network.
+  struct Workspace {
+    Matrix<S> input;               // in x B; filled by forward(ws, x) or by the caller
+    std::vector<Matrix<S>> z;      // pre-activations (for Swish layers: sigmoid(pre-activation))
+    std::vector<Matrix<S>> a;      // activations; a.back() is the output
+    std::vector<Matrix<S>> dz;     // gradient with respect to pre-activations
+    std::vector<Matrix<S>> db_part;  // per-thread partial bias gradients (out x threads)
+    std::vector<GemmArena<S>> arenas;  // one per thread
+    Index batch = -1;
+    int threads = 0;
+  };
+
+  Mlp() = default;
+
+  /// sizes = {in, hidden..., out}; hidden layers use `hidden`, the last layer `output`.
+  /// `extra` trailing parameters (not used by the layers) may be reserved for a module built on
+  /// top, e.g. a learned log-std vector, so that one optimiser and one file cover everything.
+  Mlp(std::vector<Index> sizes, Activation hidden, Activation output = Activation::Identity,
+      Index extra = 0)
+      : sizes_(std::move(sizes)), hidden_(hidden), output_(output), extra_(extra) {
+    if (sizes_.size() < 2)
+      throw InvalidArgument("an MLP needs at least an input and an output size", "Mlp",
+                            ">= 2 sizes", to_text(sizes_.size()));
+    Index n = 0;
+    for (std::size_t l = 0; l + 1 < sizes_.size(); ++l) {
+      if (sizes_[l] < 1 || sizes_[l + 1] < 1)
+        throw InvalidArgument("layer sizes must be positive", "Mlp", ">= 1",
+                              to_text(std::min(sizes_[l], sizes_[l + 1])));
+      offsets_.push_back(n);
+      n += sizes_[l + 1] * sizes_[l] + sizes_[l + 1];
+    }
+    require(extra >= 0, "extra parameter count must be non-negative", "Mlp", ">= 0", to_text(extra));
+    n += extra;
+    params_.setZero(n);
+    grads_.setZero(n);
+  }
+
+  /// Convenience: in -> depth x width (hidden activation) -> out.
+  static Mlp make(Index in, Index width, int depth, Index out, Activation hidden,
+                  Activation output = Activation::Identity, Index extra = 0) {
+    std::vector<Index> s{in};
+    for (int i = 0; i < depth; ++i) s.push_back(width);
+    s.push_back(out);
+    return Mlp(std::move(s), hidden, output, extra);
+  }
+
+  /// PyTorch's nn.Linear default: W and b uniform in +-1/sqrt(fan_in).
+  void init_pytorch_default(Rng& rng) {
+    for (Index l = 0; l < num_layers(); ++l) {
+      const double bound = 1.0 / std::sqrt(static_cast<double>(sizes_[l]));
+      auto w = weight(l);
+      for (Index j = 0; j < w.cols(); ++j)
+        for (Index i = 0; i < w.rows(); ++i) w(i, j) = static_cast<S>(rng.uniform(-bound, bound));
+      auto b = bias(l);
+      for (Index i = 0; i < b.size(); ++i) b(i) = static_cast<S>(rng.uniform(-bound, bound));
+    }
+  }
+
+  Index in_dim() const { return sizes_.front(); }
+  Index out_dim() const { return sizes_.back(); }
+  Index num_layers() const { return static_cast<Index>(sizes_.size()) - 1; }
+  Index num_params() const { return params_.size(); }
+  Index num_extra() const { return extra_; }
+  auto extra_params() { return params_.tail(extra_); }
+  auto extra_params() const { return params_.tail(extra_); }
+  auto extra_grads() { return grads_.tail(extra_); }
+  const std::vector<Index>& sizes() const { return sizes_; }
+  Activation hidden_activation() const { return hidden_; }
+  Activation output_activation() const { return output_; }
+  Activation activation(Index l) const { return l + 1 == num_layers() ? output_ : hidden_; }
+
+  Vector<S>& params() { return params_; }
+  const Vector<S>& params() const { return params_; }
+  Vector<S>& grads() { return grads_; }
+  const Vector<S>& grads() const { return grads_; }
+  void zero_grad() { grads_.setZero(); }
+
+  Eigen::Map<Matrix<S>> weight(Index l) { return {params_.data() + offsets_[l], sizes_[l + 1], sizes_[l]}; }
+  Eigen::Map<const Matrix<S>> weight(Index l) const { return {params_.data() + offsets_[l], sizes_[l + 1], sizes_[l]}; }
+  Eigen::Map<Vector<S>> bias(Index l) { return {params_.data() + offsets_[l] + sizes_[l + 1] * sizes_[l], sizes_[l + 1]}; }
+  Eigen::Map<const Vector<S>> bias(Index l) const { return {params_.data() + offsets_[l] + sizes_[l + 1] * sizes_[l], sizes_[l + 1]}; }
+  Eigen::Map<Matrix<S>> weight_grad(Index l) { return {grads_.data() + offsets_[l], sizes_[l + 1], sizes_[l]}; }
+  Eigen::Map<Vector<S>> bias_grad(Index l) { return {grads_.data() + offsets_[l] + sizes_[l + 1] * sizes_[l], sizes_[l + 1]}; }
+
+  /// FLOPs of one forward pass per sample (2 per multiply-add).
+  double forward_flops_per_sample() const {
+    double f = 0;
+    for (Index l = 0; l < num_layers(); ++l) f += 2.0 * sizes_[l] * sizes_[l + 1];
+    return f;
+  }
+
+  /// Sizes `ws` for `batch` columns and the current thread count. Does nothing (and allocates
+  /// nothing) if already sized.
+  void prepare(Workspace& ws, Index batch) const {
+    const int T = threads_for(batch);
+    if (ws.batch == batch && ws.threads == T && static_cast<Index>(ws.a.size()) == num_layers() &&
+        ws.input.rows() == in_dim())
+      return;
+    const auto L = static_cast<std::size_t>(num_layers());
+    ws.input.resize(in_dim(), batch);
+    ws.z.resize(L);
+    ws.a.resize(L);
+    ws.dz.resize(L);
+    ws.db_part.resize(L);
+    ws.arenas.assign(static_cast<std::size_t>(T), GemmArena<S>());
+    for (std::size_t l = 0; l < L; ++l) {
+      const Index out = sizes_[l + 1], in = sizes_[l];
+      ws.z[l].resize(out, batch);
+      ws.a[l].resize(out, batch);
+      ws.dz[l].resize(out, batch);
+      ws.db_part[l].resize(out, T);
+      for (int t = 0; t < T; ++t) {
+        const Index cols = split_range(batch, T, t).second, rows = split_range(out, T, t).second;
+        ws.arenas[t].reserve(out, cols, in);     // forward: Z = W A
+        ws.arenas[t].reserve(rows, in, batch);   // dW rows = dZ A^T
+        ws.arenas[t].reserve(in, cols, out);     // dA = W^T dZ
+      }
+    }
+    ws.batch = batch;
+    ws.threads = T;
+  }
+
+  /// Forward pass of `x` (in x B). Keeps what backward needs in `ws`; returns the output (out x B).
+  template <class Derived>
+  const Matrix<S>& forward(Workspace& ws, const Eigen::MatrixBase<Derived>& x) const {
+    check_rows(x, in_dim(), "MLP input", "Mlp::forward");
+    prepare(ws, x.cols());
+    ws.input = x;
+    return forward_prepared(ws);
+  }
+
+  /// Forward pass of ws.input, which the caller filled after prepare(ws, B).
+  /// With T threads, each thread carries its own block of columns through every layer.
+  const Matrix<S>& forward_prepared(Workspace& ws) const {
+    const int T = ws.threads;
+#if defined(_OPENMP)
+#pragma omp parallel num_threads(T) if (T > 1)
+#endif
+    {
+      const int t = T > 1 ? thread_id() : 0;
+      const auto [c0, nc] = split_range(ws.batch, T, t);
+      forward_columns(ws, ws.arenas[t], c0, nc);
+    }
+    return ws.a.back();
+  }
+
+  /// Backward pass for the forward pass held in `ws`. `d_out` is dLoss/dOutput (out x B).
+  /// Parameter gradients are written, added or skipped as `mode` says; if `d_in` is given it
+  /// receives dLoss/dInput (in x B).
+  template <class Derived>
+  void backward(Workspace& ws, const Eigen::MatrixBase<Derived>& d_out, ParamGrad mode,
+                Matrix<S>* d_in = nullptr) {
+    check_shape(d_out, out_dim(), ws.batch, "output gradient", "Mlp::backward");
+    ws.dz.back() = d_out;
+    backward_prepared(ws, mode, d_in);
+  }
+
+  /// Backward pass with dLoss/dOutput already in ws.dz.back().
+  ///
+  /// Per layer, each thread (1) multiplies its columns of dZ by the activation derivative and
+  /// sums them into its partial bias gradient (the fused pass); after one barrier it (2) forms
+  /// its rows of dW = dZ A^T and of db from the partials, in a fixed order so the result does not
+  /// depend on scheduling, and (3) its columns of dA = W^T dZ, which are all the next layer's
+  /// step (1) of this thread reads.
+  void backward_prepared(Workspace& ws, ParamGrad mode, Matrix<S>* d_in = nullptr) {
+    const int T = ws.threads;
+    if (d_in && (d_in->rows() != in_dim() || d_in->cols() != ws.batch)) d_in->resize(in_dim(), ws.batch);
+#if defined(_OPENMP)
+#pragma omp parallel num_threads(T) if (T > 1)
+#endif
+    {
+      const int t = T > 1 ? thread_id() : 0;
+      auto& arena = ws.arenas[t];
+      const auto [c0, nc] = split_range(ws.batch, T, t);
+      for (Index l = num_layers() - 1; l >= 0; --l) {
+        auto& dz = ws.dz[l];
+        const Index out = sizes_[l + 1], in = sizes_[l];
+        activation_backward(l, ws, c0, nc, t, mode != ParamGrad::Skip);
+        if (mode != ParamGrad::Skip) {
+          if (T > 1) barrier();
+          const auto [r0, nr] = split_range(out, T, t);
+          const Matrix<S>& a_in = l == 0 ? ws.input : ws.a[l - 1];
+          S* gw = grads_.data() + offsets_[l];
+          arena.template gemm<Eigen::ColMajor, Eigen::RowMajor>(
+              nr, in, ws.batch, dz.data() + r0, out, a_in.data(), in, gw + r0, out,
+              mode == ParamGrad::Accumulate);
+          S* gb = gw + out * in;
+          for (Index i = r0; i < r0 + nr; ++i) {
+            S sum = mode == ParamGrad::Accumulate ? gb[i] : S(0);
+            for (int p = 0; p < T; ++p) sum += ws.db_part[l](i, p);
+            gb[i] = sum;
+          }
+        }
+        Matrix<S>* dst = l > 0 ? &ws.dz[l - 1] : d_in;
+        if (dst)
+          arena.template gemm<Eigen::RowMajor, Eigen::ColMajor>(
+              in, nc, out, params_.data() + offsets_[l], out, dz.data() + c0 * out, out,
+              dst->data() + c0 * in, in, false);
+        // Step (2) of the next layer reads all of db_part and dz rows, written in step (1).
+      }
+    }
+  }
+
+  // --- serialisation -----------------------------------------------------------------------
+  void write(BinaryWriter& w) const {
+    w.put<std::uint32_t>(static_cast<std::uint32_t>(sizes_.size()));
+    for (Index s : sizes_) w.put<std::uint64_t>(static_cast<std::uint64_t>(s));
+    w.put<std::uint8_t>(static_cast<std::uint8_t>(hidden_));
+    w.put<std::uint8_t>(static_cast<std::uint8_t>(output_));
+    w.put<std::uint32_t>(sizeof(S));
+    w.put<std::uint64_t>(static_cast<std::uint64_t>(extra_));
+    w.put_matrix(params_);
+  }
+
+  /// Reads parameters into this network; the stored architecture must equal this one's.
+  void read(BinaryReader& r) {
+    const std::string arch = describe();
+    const auto n = r.get<std::uint32_t>("mlp.num_sizes");
+    if (n > 1024) throw IoError("implausible number of MLP layers", r.name(), "<= 1024", to_text(n));
+    std::vector<Index> sizes(n);
+    for (auto& s : sizes) s = static_cast<Index>(r.get<std::uint64_t>("mlp.sizes"));
+    const auto h = r.get<std::uint8_t>("mlp.hidden_activation");
+    const auto o = r.get<std::uint8_t>("mlp.output_activation");
+    const auto scalar = r.get<std::uint32_t>("mlp.scalar_size");
+    const auto extra = static_cast<Index>(r.get<std::uint64_t>("mlp.extra"));
+    if (h > 3 || o > 3) throw IoError("unknown activation code in MLP", r.name(), "0..3", to_text(int(std::max(h, o))));
+    std::string found = describe(sizes, Activation(h), Activation(o), extra);
+    if (sizes != sizes_ || Activation(h) != hidden_ || Activation(o) != output_ || extra != extra_)
+      throw IoError("MLP architecture in file differs", r.name(), arch, found);
+    if (scalar != sizeof(S))
+      throw IoError("MLP scalar type in file differs", r.name(), to_text(sizeof(S)) + "-byte floats",
+                    to_text(scalar) + "-byte floats");
+    Vector<S> p = r.get_matrix<S>("mlp.params", params_.size(), 1);
+    params_ = p;
+  }
+
+  std::string describe() const { return describe(sizes_, hidden_, output_, extra_); }
+
+ private:
+  static int thread_id() {
+#if defined(_OPENMP)
+    return omp_get_thread_num();
+#else
+    return 0;
+#endif
+  }
+  static void barrier() {
+#if defined(_OPENMP)
+#pragma omp barrier
+#endif
+  }
+  /// Small batches are not worth waking threads for.
+  static int threads_for(Index batch) {
+    const int t = available_threads();
+    return batch >= 64 * t ? t : std::max<int>(1, std::min<Index>(t, batch / 64));
+  }
+
+  void forward_columns(Workspace& ws, GemmArena<S>& arena, Index c0, Index nc) const {
+    const Matrix<S>* in = &ws.input;
+    for (Index l = 0; l < num_layers(); ++l) {
+      auto& z = ws.z[l];
+      auto& a = ws.a[l];
+      const Index out = sizes_[l + 1], fan_in = sizes_[l];
+      arena.template gemm<Eigen::ColMajor, Eigen::ColMajor>(
+          out, nc, fan_in, params_.data() + offsets_[l], out, in->data() + c0 * fan_in, fan_in,
+          z.data() + c0 * out, out, false);
+      const auto b = bias(l);
+      // Bias and activation fused in one pass over the layer's output.
+      switch (activation(l)) {
+        case Activation::Identity:
+          for (Index j = c0; j < c0 + nc; ++j) a.col(j) = z.col(j) + b;
+          break;
+        case Activation::ReLU:
+          for (Index j = c0; j < c0 + nc; ++j) a.col(j) = (z.col(j) + b).cwiseMax(S(0));
+          break;
+        case Activation::Tanh:
+          for (Index j = c0; j < c0 + nc; ++j) a.col(j) = (z.col(j) + b).array().tanh().matrix();
+          break;
+        case Activation::Swish:
+          // z keeps sigmoid(pre-activation): backward needs only it and a.
+          for (Index j = c0; j < c0 + nc; ++j) {
+            auto zc = z.col(j).array();
+            zc += b.array();
+            a.col(j).array() = zc;
+            zc = (S(1) + (-zc).exp()).inverse();
+            a.col(j).array() *= zc;
+          }
+          break;
+      }
+      in = &a;
+    }
+  }
+
+  void activation_backward(Index l, Workspace& ws, Index c0, Index nc, int t, bool bias_sums) const {
+    auto& dz = ws.dz[l];
+    const auto& z = ws.z[l];
+    const auto& a = ws.a[l];
+    auto part = ws.db_part[l].col(t);
+    if (bias_sums) part.setZero();
+    for (Index j = c0; j < c0 + nc; ++j) {
+      auto d = dz.col(j).array();
+      switch (activation(l)) {
+        case Activation::Identity: break;
+        case Activation::ReLU: d = (a.col(j).array() > S(0)).select(d, S(0)); break;
+        case Activation::Tanh: d *= S(1) - a.col(j).array().square(); break;
+        case Activation::Swish:  // d swish = sig + a (1 - sig)
+          d *= z.col(j).array() + a.col(j).array() * (S(1) - z.col(j).array());
+          break;
+      }
+      if (bias_sums) part.array() += d;
+    }
+  }
+
+  static std::string describe(const std::vector<Index>& sizes, Activation h, Activation o, Index extra) {
+    std::string s;
+    for (std::size_t i = 0; i < sizes.size(); ++i) s += (i ? "-" : "") + to_text(sizes[i]);
+    s += std::string(" ") + to_string(h) + "/" + to_string(o);
+    if (extra) s += " +" + to_text(extra) + " extra";
+    return s;
+  }
+
+  std::vector<Index> sizes_;
+  std::vector<Index> offsets_;
+  Activation hidden_ = Activation::ReLU;
+  Activation output_ = Activation::Identity;
+  Index extra_ = 0;
+  Vector<S> params_;
+  Vector<S> grads_;
+};
+
+}  // namespace sdv::nn

@@ -1,0 +1,51 @@
+#pragma once
+// Versioned parameter files: magic "SDVPARAM", format version, a kind tag, the object's own
+// payload (architecture + parameters), and a checksum. Loading checks all of it and names what
+// was expected and what was found.
+#include <sdv/core/binary_io.hpp>
+#include <sdv/core/error.hpp>
+
+#include <cstdint>
+#include <cstring>
+#include <string>
+
+namespace sdv::nn {
+
+inline constexpr char kParamMagic[8] = {'S', 'D', 'V', 'P', 'A', 'R', 'A', 'M'};
+inline constexpr std::uint32_t kParamFormatVersion = 1;
+
+/// Saves any object with `write(BinaryWriter&)`; `kind` names what it is ("mlp", "gaussian_mlp").
+template <class T>
+void save_parameters(const std::string& path, const T& object, const std::string& kind) {
+  BinaryWriter w;
+  w.put_bytes(kParamMagic, sizeof kParamMagic);
+  w.put<std::uint32_t>(kParamFormatVersion);
+  w.put_string(kind);
+  object.write(w);
+  w.finish();
+  write_file_atomically(path, w.bytes());
+}
+
+/// Loads into an object with `read(BinaryReader&)` whose architecture must match the file's.
+template <class T>
+void load_parameters(const std::string& path, T& object, const std::string& kind) {
+  BinaryReader r = BinaryReader::from_file(path);
+  char magic[8];
+  if (r.remaining() < sizeof magic) throw IoError("not an sdv parameter file (too short)", path,
+                                                  "magic SDVPARAM", to_text(r.remaining()) + " bytes");
+  r.get_bytes(magic, sizeof magic, "magic");
+  if (std::memcmp(magic, kParamMagic, sizeof magic) != 0)
+    throw IoError("not an sdv parameter file", path, "magic SDVPARAM", "other bytes");
+  r = BinaryReader::from_file(path);  // re-read so the checksum covers the whole file
+  r.verify_checksum();
+  r.get_bytes(magic, sizeof magic, "magic");
+  const auto version = r.get<std::uint32_t>("format_version");
+  if (version != kParamFormatVersion)
+    throw IoError("unsupported parameter file version", path, to_text(kParamFormatVersion), to_text(version));
+  const std::string found = r.get_string("kind");
+  if (found != kind) throw IoError("parameter file holds another kind of object", path, kind, found);
+  object.read(r);
+  r.expect_end();
+}
+
+}  // namespace sdv::nn

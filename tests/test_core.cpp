@@ -1,0 +1,124 @@
+#include <sdv/core/binary_io.hpp>
+#include <sdv/core/checks.hpp>
+#include <sdv/core/error.hpp>
+#include <sdv/core/rng.hpp>
+
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <filesystem>
+
+using namespace sdv;
+
+TEST(Rng, SameSeedSameStream) {
+  Rng a(42), b(42), c(43);
+  for (int i = 0; i < 100; ++i) {
+    const auto x = a.next();
+    EXPECT_EQ(x, b.next());
+    (void)c;
+  }
+  EXPECT_NE(Rng(42).next(), Rng(43).next());
+}
+
+TEST(Rng, UniformIndexIsUniform) {
+  Rng rng(7);
+  std::vector<int> counts(10, 0);
+  const int n = 100000;
+  for (int i = 0; i < n; ++i) ++counts[rng.uniform_index(10)];
+  for (int c : counts) EXPECT_NEAR(c, n / 10, 5 * std::sqrt(n * 0.1 * 0.9));
+  EXPECT_THROW(rng.uniform_index(0), InvalidArgument);
+}
+
+TEST(Rng, NormalMoments) {
+  Rng rng(3);
+  double s = 0, s2 = 0;
+  const int n = 200000;
+  for (int i = 0; i < n; ++i) {
+    const double x = rng.normal();
+    s += x;
+    s2 += x * x;
+  }
+  EXPECT_NEAR(s / n, 0.0, 0.01);
+  EXPECT_NEAR(s2 / n, 1.0, 0.01);
+}
+
+TEST(Rng, StateRoundTripContinuesStream) {
+  Rng a(5);
+  a.normal();  // leaves a spare normal in the state
+  const auto st = a.state();
+  Rng b(999);
+  b.set_state(st);
+  EXPECT_TRUE(a == b);
+  for (int i = 0; i < 10; ++i) EXPECT_EQ(a.normal(), b.normal());
+}
+
+TEST(Error, MessageNamesWhereExpectedGot) {
+  try {
+    throw InvalidArgument("wrong thing", "place", "3", "4");
+  } catch (const Error& e) {
+    EXPECT_STREQ(e.what(), "place: wrong thing (expected 3, got 4)");
+    EXPECT_EQ(e.expected(), "3");
+    EXPECT_EQ(e.got(), "4");
+  }
+}
+
+TEST(Checks, ShapeAndFinite) {
+  Matrix<float> m = Matrix<float>::Zero(2, 3);
+  EXPECT_NO_THROW(check_shape(m, 2, 3, "m", "t"));
+  try {
+    check_shape(m, 3, 3, "m", "t");
+    FAIL();
+  } catch (const InvalidArgument& e) {
+    EXPECT_EQ(e.expected(), "3x3");
+    EXPECT_EQ(e.got(), "2x3");
+  }
+  m(1, 2) = std::numeric_limits<float>::quiet_NaN();
+  try {
+    check_finite(m, "m", "t");
+    FAIL();
+  } catch (const InvalidArgument& e) {
+    EXPECT_NE(std::string(e.what()).find("row 1, column 2"), std::string::npos);
+  }
+}
+
+TEST(BinaryIo, RoundTripAndTruncation) {
+  const std::string path = (std::filesystem::temp_directory_path() / "sdv_bin_test.bin").string();
+  BinaryWriter w;
+  w.put<std::int32_t>(-7);
+  w.put_string("hello");
+  Matrix<double> m = Matrix<double>::Random(3, 2);
+  w.put_matrix(m);
+  w.finish();
+  write_file_atomically(path, w.bytes());
+  {
+    auto r = BinaryReader::from_file(path);
+    r.verify_checksum();
+    EXPECT_EQ(r.get<std::int32_t>("i"), -7);
+    EXPECT_EQ(r.get_string("s"), "hello");
+    EXPECT_EQ(r.get_matrix<double>("m", 3, 2), m);
+    r.expect_end();
+  }
+  // A flipped byte fails the checksum.
+  std::string bytes = w.bytes();
+  bytes[10] ^= 1;
+  BinaryReader bad(bytes, "flipped");
+  EXPECT_THROW(bad.verify_checksum(), IoError);
+  // A truncated body names the field.
+  BinaryReader cut(w.bytes().substr(0, 20), "cut");
+  cut.get<std::int32_t>("i");
+  try {
+    cut.get_string("s");
+    cut.get_matrix<double>("m");
+    FAIL();
+  } catch (const IoError& e) {
+    EXPECT_NE(std::string(e.what()).find("'m'"), std::string::npos) << e.what();
+  }
+  // A huge declared size is refused before allocating.
+  BinaryWriter h;
+  h.put<std::uint64_t>(1ull << 40);
+  h.put<std::uint64_t>(1ull << 40);
+  BinaryReader huge(h.bytes(), "huge");
+  EXPECT_THROW(huge.get_matrix<float>("big"), IoError);
+  EXPECT_THROW(BinaryReader::from_file("/nonexistent/sdv/file"), IoError);
+  std::filesystem::remove(path);
+}

@@ -1,0 +1,75 @@
+// Proves that training steps allocate nothing on the heap once workspaces are sized: Eigen aborts
+// on any allocation while EIGEN_RUNTIME_NO_MALLOC is on and allocation is disallowed.
+// Eigen checks the guard with eigen_assert, which Release builds compile out: keep asserts on here.
+#undef NDEBUG
+#define EIGEN_RUNTIME_NO_MALLOC
+#include <sdv/models/gaussian_mlp.hpp>
+#include <sdv/nn/adam.hpp>
+#include <sdv/nn/mlp.hpp>
+#include <sdv/nn/polyak.hpp>
+
+#include <gtest/gtest.h>
+
+using namespace sdv;
+
+namespace {
+struct NoMalloc {
+  NoMalloc() { Eigen::internal::set_is_malloc_allowed(false); }
+  ~NoMalloc() { Eigen::internal::set_is_malloc_allowed(true); }
+};
+}  // namespace
+
+TEST(NoMalloc, GuardIsActive) {
+  NoMalloc guard;
+  EXPECT_DEATH({ Matrix<float> m(100, 100); m.setZero(); }, "");
+}
+
+TEST(NoMalloc, MlpTrainStep) {
+  Rng rng(1);
+  auto net = nn::Mlp<float>::make(23, 256, 3, 18, nn::Activation::Swish);
+  net.init_pytorch_default(rng);
+  auto target = net;
+  nn::Adam<float> adam(net.num_params(), {.lr = 1e-4});
+  nn::Mlp<float>::Workspace ws;
+  const Matrix<float> x = Matrix<float>::Random(23, 256);
+  Matrix<float> dy(18, 256), dx(23, 256);
+  net.prepare(ws, 256);
+  for (int i = 0; i < 3; ++i) {
+    NoMalloc guard;
+    ws.input = x;
+    const auto& y = net.forward_prepared(ws);
+    ws.dz.back() = y;  // gradient of 0.5 |y|^2
+    net.backward_prepared(ws, nn::ParamGrad::Overwrite, &dx);
+    adam.step(net.params(), net.grads());
+    nn::polyak_update<float>(target.params(), net.params(), 0.005);
+  }
+  EXPECT_TRUE(net.params().allFinite());
+}
+
+TEST(NoMalloc, GaussianMlpTrainStepBothModes) {
+  for (auto mode : {models::VarianceMode::StateIndependent, models::VarianceMode::StateDependent}) {
+    Rng rng(2);
+    models::GaussianMlpConfig c;
+    c.in_dim = 23;
+    c.out_dim = 18;
+    c.width = 256;
+    c.variance = mode;
+    models::GaussianMlp<float> m(c);
+    m.init_pytorch_default(rng);
+    nn::Adam<float> adam(m.params().size(), {.lr = 1e-4});
+    models::GaussianMlp<float>::Workspace ws;
+    const Matrix<float> x = Matrix<float>::Random(23, 256), y = Matrix<float>::Random(18, 256);
+    Matrix<float> s(18, 256);
+    const Vector<float> w = Vector<float>::Ones(256);
+    m.prepare(ws, 256);
+    for (int i = 0; i < 3; ++i) {
+      NoMalloc guard;
+      ws.net.input = x;
+      m.forward_prepared(ws);
+      m.loss_and_backward(ws, y, &w);
+      adam.step(m.params(), m.grads());
+      m.sample(ws, rng, s);
+    }
+    EXPECT_TRUE(m.params().allFinite());
+  }
+}
