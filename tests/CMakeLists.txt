@@ -10,9 +10,34 @@ function(sdv_test name)
 endfunction()
 
 sdv_test(sdv_test_core test_core.cpp test_nn.cpp test_gaussian.cpp)
+sdv_test(sdv_test_data test_envs_data.cpp)
 # The no-allocation test defines EIGEN_RUNTIME_NO_MALLOC, so it is its own translation unit and
 # executable (the macro changes Eigen's code paths).
 sdv_test(sdv_test_no_malloc test_no_malloc.cpp)
+sdv_test(sdv_test_rl test_sac.cpp)
+# Dataset, normaliser, reward scale and the D4RL HDF5 loader; turns on Eigen's no-allocation
+# guard (EIGEN_RUNTIME_NO_MALLOC) for the normaliser, hence its own executable.
+sdv_test(sdv_test_dataset test_dataset.cpp)
+
+# D4RL files as h5py writes them (bool flags, vlen strings) through sdv_dataset_info, when a
+# python3 with h5py is there (Debian: python3-h5py). sdv_dataset_info is defined later (examples/),
+# so test for what it needs rather than for the target.
+if(TARGET sdv_hdf5 AND SDV_BUILD_EXAMPLES)
+  find_program(SDV_PYTHON3 python3 HINTS /usr/bin)
+  if(SDV_PYTHON3)
+    execute_process(COMMAND ${SDV_PYTHON3} -c "import h5py, numpy"
+                    RESULT_VARIABLE SDV_H5PY_RC OUTPUT_QUIET ERROR_QUIET)
+    if(SDV_H5PY_RC EQUAL 0)
+      add_test(NAME d4rl_external_check
+        COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/d4rl_external_check.sh $<TARGET_FILE:sdv_dataset_info>
+                ${SDV_PYTHON3} ${PROJECT_SOURCE_DIR}/benchmarks/make_d4rl_file.py
+                ${CMAKE_CURRENT_BINARY_DIR}/d4rl_external_check)
+      set_tests_properties(d4rl_external_check PROPERTIES TIMEOUT 300)
+    else()
+      message(STATUS "sdv: ${SDV_PYTHON3} has no h5py; skipping the d4rl_external_check test")
+    endif()
+  endif()
+endif()
 
 # Consumers: a tiny project against the installed package, and one through add_subdirectory.
 add_test(NAME consumer_find_package

@@ -73,3 +73,26 @@ TEST(NoMalloc, GaussianMlpTrainStepBothModes) {
     EXPECT_TRUE(m.params().allFinite());
   }
 }
+
+#include <sdv/rl/sac.hpp>
+
+TEST(NoMalloc, SacUpdate) {
+  Rng rng(3);
+  rl::SacConfig c;
+  c.obs_dim = 17;
+  c.act_dim = 6;
+  rl::Sac<float> sac(c, rng);
+  data::TransitionBatch<float> b;
+  b.resize(17, 6, 256);
+  b.obs.setRandom();
+  b.next_obs.setRandom();
+  b.act.setRandom();
+  b.reward.setRandom();
+  b.done.setZero();
+  sac.update(b, rng);  // first call may size lazily-built buffers
+  for (int i = 0; i < 3; ++i) {
+    NoMalloc guard;
+    sac.update(b, rng);
+  }
+  EXPECT_TRUE(sac.actor().net().params().allFinite());
+}

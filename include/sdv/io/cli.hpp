@@ -1,0 +1,172 @@
+#pragma once
+// A small command-line parser for sdv's programs: --name value / --name=value / --flag, typed
+// lookups with range checks, --help text generated from the declarations, and an InvalidArgument
+// (exit code 2) for unknown flags, missing values and values that do not parse.
+#include <sdv/core/error.hpp>
+
+#include <cstdint>
+#include <iostream>
+#include <map>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace sdv::io {
+
+class Cli {
+ public:
+  Cli(std::string program, std::string summary) : program_(std::move(program)), summary_(std::move(summary)) {}
+
+  /// Declares an option with a default value ("" for none) and help text.
+  Cli& option(const std::string& name, const std::string& def, const std::string& help) {
+    opts_.push_back({name, def, help, false});
+    values_[name] = def;
+    return *this;
+  }
+  Cli& flag(const std::string& name, const std::string& help) {
+    opts_.push_back({name, "", help, true});
+    return *this;
+  }
+
+  /// Parses argv. Returns false if --help was given (help already printed).
+  bool parse(int argc, char** argv) {
+    for (int i = 1; i < argc; ++i) {
+      std::string a = argv[i];
+      if (a == "--help" || a == "-h") {
+        print_help(std::cout);
+        return false;
+      }
+      if (a.rfind("--", 0) != 0)
+        throw InvalidArgument("unexpected argument '" + a + "'", program_, "--option value", a);
+      std::string name = a.substr(2), value;
+      bool has_value = false;
+      if (auto eq = name.find('='); eq != std::string::npos) {
+        value = name.substr(eq + 1);
+        name = name.substr(0, eq);
+        has_value = true;
+      }
+      const Opt* o = find(name);
+      if (!o) throw InvalidArgument("unknown flag --" + name, program_, "one of the flags in --help", "--" + name);
+      if (o->is_flag) {
+        if (has_value) throw InvalidArgument("flag --" + name + " takes no value", program_, "--" + name, a);
+        flags_[name] = true;
+        continue;
+      }
+      if (!has_value) {
+        if (i + 1 >= argc) throw InvalidArgument("missing value for --" + name, program_, "--" + name + " VALUE", "end of arguments");
+        value = argv[++i];
+      }
+      values_[name] = value;
+      given_[name] = true;
+    }
+    return true;
+  }
+
+  bool has(const std::string& name) const { return flags_.count(name) || given_.count(name); }
+  std::string str(const std::string& name) const { return values_.at(checked(name)); }
+
+  double num(const std::string& name, double lo = -1e300, double hi = 1e300) const {
+    const std::string v = str(name);
+    double x;
+    std::size_t used = 0;
+    try {
+      x = std::stod(v, &used);
+    } catch (...) {
+      used = 0;
+    }
+    if (used == 0 || used != v.size() || !(x == x))
+      throw InvalidArgument("--" + name + " is not a number", program_, "a number", "'" + v + "'");
+    if (x < lo || x > hi)
+      throw InvalidArgument("--" + name + " out of range", program_,
+                            "[" + to_text(lo) + ", " + to_text(hi) + "]", v);
+    return x;
+  }
+  std::int64_t integer(const std::string& name, std::int64_t lo = INT64_MIN, std::int64_t hi = INT64_MAX) const {
+    const std::string v = str(name);
+    std::int64_t x = 0;
+    std::size_t used = 0;
+    try {
+      x = std::stoll(v, &used);
+    } catch (...) {
+      used = 0;
+    }
+    if (used == 0 || used != v.size())
+      throw InvalidArgument("--" + name + " is not an integer", program_, "an integer", "'" + v + "'");
+    if (x < lo || x > hi)
+      throw InvalidArgument("--" + name + " out of range", program_,
+                            "[" + to_text(lo) + ", " + to_text(hi) + "]", v);
+    return x;
+  }
+
+  void print_help(std::ostream& os) const {
+    os << "usage: " << program_ << " [options]\n\n" << summary_ << "\n\noptions:\n";
+    for (const auto& o : opts_) {
+      std::string left = "  --" + o.name + (o.is_flag ? "" : " VALUE");
+      os << left << std::string(left.size() < 30 ? 30 - left.size() : 1, ' ') << o.help;
+      if (!o.is_flag && !o.def.empty()) os << " (default: " << o.def << ")";
+      os << "\n";
+    }
+    os << "  --help                      this text\n";
+  }
+
+  /// The resolved options as a JSON object (for a run's config file).
+  std::string to_json() const {
+    std::ostringstream os;
+    os << "{";
+    bool first = true;
+    for (const auto& o : opts_) {
+      os << (first ? "" : ",") << "\n  \"" << o.name << "\": ";
+      first = false;
+      if (o.is_flag) os << (flags_.count(o.name) ? "true" : "false");
+      else os << "\"" << escape(values_.at(o.name)) << "\"";
+    }
+    os << "\n}\n";
+    return os.str();
+  }
+
+  static std::string escape(const std::string& s) {
+    std::string r;
+    for (char c : s) {
+      if (c == '"' || c == '\\') r += '\\', r += c;
+      else if (c == '\n') r += "\\n";
+      else if (static_cast<unsigned char>(c) < 0x20) { char b[8]; std::snprintf(b, sizeof b, "\\u%04x", c); r += b; }
+      else r += c;
+    }
+    return r;
+  }
+
+ private:
+  struct Opt {
+    std::string name, def, help;
+    bool is_flag;
+  };
+  const Opt* find(const std::string& n) const {
+    for (const auto& o : opts_)
+      if (o.name == n) return &o;
+    return nullptr;
+  }
+  const std::string& checked(const std::string& n) const {
+    if (!values_.count(n)) throw Error("option --" + n + " was never declared", program_);
+    return n;
+  }
+  std::string program_, summary_;
+  std::vector<Opt> opts_;
+  std::map<std::string, std::string> values_;
+  std::map<std::string, bool> given_, flags_;
+};
+
+/// Runs a program's body, mapping sdv errors to exit codes: 2 bad input, 1 runtime failure.
+template <class F>
+int run_main(const char* program, F&& body) {
+  try {
+    return body();
+  } catch (const InvalidArgument& e) {
+    std::cerr << program << ": error: " << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << program << ": error: " << e.what() << "\n";
+    return 1;
+  }
+}
+
+}  // namespace sdv::io

@@ -1,0 +1,240 @@
+#include "gradcheck.hpp"
+
+#include <sdv/rl/sac.hpp>
+#include <sdv/rl/tanh_gaussian_actor.hpp>
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+
+using namespace sdv;
+
+namespace {
+// An actor whose mean and log-std are constants (zero weights, biases mu and log_sigma).
+rl::TanhGaussianActor<double> constant_actor(const std::vector<double>& mu, const std::vector<double>& ls) {
+  const Index A = static_cast<Index>(mu.size());
+  rl::TanhGaussianActor<double> actor(2, A, 4, 1);
+  actor.net().params().setZero();
+  for (Index i = 0; i < A; ++i) {
+    actor.net().bias(1)(i) = mu[i];
+    actor.net().bias(1)(A + i) = ls[i];
+  }
+  return actor;
+}
+
+double normal_pdf(double x, double mu, double sigma) {
+  const double z = (x - mu) / sigma;
+  return std::exp(-0.5 * z * z) / (sigma * std::sqrt(2 * std::numbers::pi));
+}
+
+data::TransitionBatch<double> random_batch(Index O, Index A, Index B, Rng& rng) {
+  data::TransitionBatch<double> b;
+  b.resize(O, A, B);
+  for (Index j = 0; j < B; ++j) {
+    for (Index i = 0; i < O; ++i) b.obs(i, j) = rng.normal(), b.next_obs(i, j) = rng.normal();
+    for (Index i = 0; i < A; ++i) b.act(i, j) = rng.uniform(-1, 1);
+    b.reward(j) = rng.normal();
+    b.done(j) = rng.uniform() < 0.2 ? 1.0 : 0.0;
+  }
+  return b;
+}
+
+rl::SacConfig small_config(Index B) {
+  rl::SacConfig c;
+  c.obs_dim = 3;
+  c.act_dim = 2;
+  c.actor_width = c.critic_width = 8;
+  c.batch_size = B;
+  c.init_log_alpha = std::log(0.3);
+  return c;
+}
+}  // namespace
+
+TEST(TanhGaussian, LogProbIsDensityOfSquashedGaussian) {
+  // log pi(a) = log N(atanh a; mu, sigma) - log(1 - a^2), per dimension, summed.
+  const double mu[2] = {0.4, -1.0}, sigma[2] = {0.7, 0.3};
+  auto actor = constant_actor({mu[0], mu[1]}, {std::log(sigma[0]), std::log(sigma[1])});
+  rl::TanhGaussianActor<double>::Workspace ws;
+  Rng rng(1);
+  actor.forward(ws, Matrix<double>::Zero(2, 1000), &rng);
+  for (Index j = 0; j < 1000; ++j) {
+    double expected = 0;
+    for (int i = 0; i < 2; ++i) {
+      const double a = ws.action(i, j);
+      expected += std::log(normal_pdf(std::atanh(a), mu[i], sigma[i]) / (1 - a * a));
+    }
+    if (std::abs(ws.action(0, j)) < 0.999999 && std::abs(ws.action(1, j)) < 0.999999)
+      EXPECT_NEAR(ws.log_prob(j), expected, 1e-6 * std::max(1.0, std::abs(expected)));
+  }
+}
+
+TEST(TanhGaussian, SampleHistogramMatchesIntegratedDensity) {
+  // Sampled actions fall into bins with the probability the density integrates to.
+  const double mu = 0.3, sigma = 0.8;
+  auto actor = constant_actor({mu}, {std::log(sigma)});
+  rl::TanhGaussianActor<double>::Workspace ws;
+  Rng rng(2);
+  const int n = 200000, bins = 20;
+  actor.forward(ws, Matrix<double>::Zero(2, n), &rng);
+  std::vector<int> count(bins, 0);
+  for (int j = 0; j < n; ++j) ++count[std::min(bins - 1, int((ws.action(0, j) + 1) / 2 * bins))];
+  for (int b = 0; b < bins; ++b) {
+    const double lo = -1 + 2.0 * b / bins, hi = lo + 2.0 / bins;
+    double p = 0;  // midpoint rule on the density in a, 2000 points per bin
+    const int m = 2000;
+    for (int k = 0; k < m; ++k) {
+      const double a = lo + (k + 0.5) * (hi - lo) / m;
+      p += normal_pdf(std::atanh(a), mu, sigma) / (1 - a * a) * (hi - lo) / m;
+    }
+    EXPECT_NEAR(count[b] / double(n), p, 4 * std::sqrt(p * (1 - p) / n) + 1e-4) << "bin " << b;
+  }
+}
+
+TEST(TanhGaussian, DeterministicActionIsTanhMean) {
+  auto actor = constant_actor({0.5, -2.0}, {0.0, 0.0});
+  rl::TanhGaussianActor<double>::Workspace ws;
+  actor.forward(ws, Matrix<double>::Zero(2, 3), nullptr);
+  EXPECT_DOUBLE_EQ(ws.action(0, 2), std::tanh(0.5));
+  EXPECT_DOUBLE_EQ(ws.action(1, 0), std::tanh(-2.0));
+}
+
+TEST(TanhGaussian, BackwardMatchesFiniteDifferences) {
+  Rng init(3);
+  rl::TanhGaussianActor<double> actor(3, 2, 6, 2);
+  actor.net().init_pytorch_default(init);
+  rl::TanhGaussianActor<double>::Workspace ws;
+  const Matrix<double> obs = Matrix<double>::Random(3, 5);
+  const Matrix<double> ca = Matrix<double>::Random(2, 5);
+  const Vector<double> cl = Vector<double>::Random(5);
+  const auto loss = [&] {
+    Rng rng(77);  // the same noise for every evaluation: reparameterised
+    actor.forward(ws, obs, &rng);
+    return (ws.action.array() * ca.array()).sum() + ws.log_prob.dot(cl);
+  };
+  loss();
+  actor.backward(ws, ca, cl);
+  const Vector<double> analytic = actor.net().grads();
+  EXPECT_LT(gradcheck::max_gradient_error(actor.net().params(), analytic, loss), 1e-6);
+}
+
+TEST(Sac, ActorLossGradientMatchesFiniteDifferences) {
+  Rng rng(4);
+  rl::Sac<double> sac(small_config(6), rng);
+  const auto batch = random_batch(3, 2, 6, rng);
+  const auto loss = [&] {
+    Rng r(5);
+    return sac.actor_loss_and_gradient(batch, r);
+  };
+  loss();
+  const Vector<double> analytic = sac.actor().net().grads();
+  EXPECT_LT(gradcheck::max_gradient_error(sac.actor().net().params(), analytic, loss), 1e-6);
+}
+
+TEST(Sac, CriticLossGradientMatchesFiniteDifferences) {
+  Rng rng(6);
+  rl::Sac<double> sac(small_config(6), rng);
+  const auto batch = random_batch(3, 2, 6, rng);
+  const auto loss = [&] {
+    Rng r(7);
+    return sac.critic_loss_and_gradients(batch, r);
+  };
+  loss();
+  for (int k = 0; k < 2; ++k) {
+    // The reported loss is the mean of the two critics' losses: each critic's gradient is
+    // that of its own loss, i.e. twice the gradient of the reported mean.
+    const Vector<double> analytic = sac.critic(k).grads() / 2.0;
+    EXPECT_LT(gradcheck::max_gradient_error(sac.critic(k).params(), analytic, loss), 1e-6) << "critic " << k;
+  }
+}
+
+TEST(Sac, AlphaLossGradientMatchesFiniteDifferences) {
+  Rng rng(8);
+  rl::Sac<double> sac(small_config(6), rng);
+  const auto batch = random_batch(3, 2, 6, rng);
+  Rng r(9);
+  sac.actor_loss_and_gradient(batch, r);
+  sac.alpha_loss_and_gradient();
+  const Vector<double> analytic = sac.log_alpha_grad();
+  EXPECT_LT(gradcheck::max_gradient_error(sac.log_alpha(), analytic,
+                                         [&] { return sac.alpha_loss_and_gradient(); }), 1e-7);
+  EXPECT_DOUBLE_EQ(sac.target_entropy(), -2.0);
+}
+
+TEST(Sac, TargetsMoveByExactlyTau) {
+  Rng rng(10);
+  rl::Sac<double> sac(small_config(8), rng);
+  const auto batch = random_batch(3, 2, 8, rng);
+  const Vector<double> before = sac.target_critic(0).params();
+  sac.update(batch, rng);
+  const Vector<double> expected = 0.995 * before + 0.005 * sac.critic(0).params();
+  EXPECT_LT((sac.target_critic(0).params() - expected).cwiseAbs().maxCoeff(), 1e-15);
+  EXPECT_GT((sac.target_critic(0).params() - before).cwiseAbs().maxCoeff(), 0.0);
+}
+
+TEST(Sac, FixedSeedIsBitwiseReproducible) {
+  auto run = [] {
+    Rng rng(11);
+    rl::SacConfig c = small_config(16);
+    rl::Sac<float> sac(c, rng);
+    data::TransitionBatch<float> b;
+    b.resize(3, 2, 16);
+    for (int it = 0; it < 20; ++it) {
+      b.obs.setRandom();
+      b.next_obs.setRandom();
+      b.act.setRandom();
+      b.reward.setRandom();
+      b.done.setZero();
+      sac.update(b, rng);
+    }
+    return sac.actor().net().params();
+  };
+  std::srand(1);
+  const Vector<float> a = run();
+  std::srand(1);
+  const Vector<float> b = run();
+  EXPECT_EQ(std::memcmp(a.data(), b.data(), sizeof(float) * a.size()), 0);
+}
+
+TEST(Sac, BadInputNamesArgument) {
+  Rng rng(12);
+  rl::Sac<float> sac(small_config(8), rng);
+  data::TransitionBatch<float> b;
+  b.resize(3, 2, 4);
+  try {
+    sac.update(b, rng);
+    FAIL();
+  } catch (const InvalidArgument& e) {
+    EXPECT_EQ(e.expected(), "8");
+    EXPECT_EQ(e.got(), "4");
+  }
+  Eigen::VectorXd obs(5), act;
+  EXPECT_THROW(sac.act(obs, act, true, rng), InvalidArgument);
+  rl::SacConfig c = small_config(8);
+  c.gamma = 1.5;
+  EXPECT_THROW(rl::Sac<float>(c, rng), InvalidArgument);
+}
+
+#include <sdv/envs/pendulum.hpp>
+#include <sdv/rl/online_trainer.hpp>
+
+TEST(SacPendulum, ReachesMinus200Within20000Steps) {
+  // Integration test: the whole online loop (buffer, SAC, evaluation) must solve Pendulum.
+  envs::Pendulum env;
+  rl::SacConfig c;
+  c.obs_dim = env.obs_dim();
+  c.act_dim = env.act_dim();
+  Rng init(0);
+  rl::Sac<float> sac(c, init);
+  data::ReplayBuffer<float> buffer(c.obs_dim, c.act_dim, 20000);
+  rl::OnlineConfig oc;
+  oc.total_steps = 20000;
+  rl::OnlineRngs rngs(0);
+  double best = -1e9;
+  const auto last = rl::train_online(env, sac, buffer, oc, rngs, [&](const rl::OnlineProgress& p) {
+    best = std::max(best, p.eval.mean);
+    return p.eval.mean < -200.0;  // stop at the first evaluation that reaches the bar
+  });
+  EXPECT_GE(best, -200.0) << "stopped at step " << last.step;
+  EXPECT_LE(last.step, 20000);
+}
