@@ -15,6 +15,7 @@ sdv_test(sdv_test_data test_envs_data.cpp)
 # executable (the macro changes Eigen's code paths).
 sdv_test(sdv_test_no_malloc test_no_malloc.cpp)
 sdv_test(sdv_test_rl test_sac.cpp)
+sdv_test(sdv_test_sdv test_sdv.cpp)
 # Dataset, normaliser, reward scale and the D4RL HDF5 loader; turns on Eigen's no-allocation
 # guard (EIGEN_RUNTIME_NO_MALLOC) for the normaliser, hence its own executable.
 sdv_test(sdv_test_dataset test_dataset.cpp)

@@ -387,7 +387,7 @@ void write_raw_d4rl(const std::string& path, Flaw flaw = Flaw::None) {
     obs[i * kObs + 0] = i;
     obs[i * kObs + 1] = 10.0 * i;
     obs[i * kObs + 2] = -i;
-    act[i * kAct + 0] = 0.1 * i - 0.5;
+    act[i * kAct + 0] = 0.125 * i - 0.5;  // exact in binary: no FMA-contraction noise
     act[i * kAct + 1] = -0.05 * i;
     rew[i] = 0.5 * i;
   }
@@ -430,11 +430,16 @@ void write_raw_d4rl(const std::string& path, Flaw flaw = Flaw::None) {
   }
 }
 
-/// Expects load_d4rl_hdf5(path) to throw an IoError naming the file and `key`.
+/// HDF5 objects (files, datasets, types, ...) still open anywhere in the process.
+ssize_t open_hdf5_objects() { return H5Fget_obj_count(H5F_OBJ_ALL, H5F_OBJ_ALL); }
+
+/// Expects load_d4rl_hdf5(path) to throw an IoError naming the file and `key`, leaving no
+/// HDF5 handle open.
 std::string expect_load_error(const std::string& path, const std::string& key) {
   const std::string m = message_of<IoError>([&] { load_d4rl_hdf5(path); });
   EXPECT_HAS(m, path);
   EXPECT_HAS(m, key);
+  EXPECT_EQ(open_hdf5_objects(), 0) << "after loading " << path;
   return m;
 }
 
@@ -456,7 +461,7 @@ TEST(D4rlHdf5, RawD4rlFileWithoutNextObservations) {
     const double i = rows[static_cast<std::size_t>(j)];
     EXPECT_EQ(d.observations.col(j), Eigen::Vector3d(i, 10 * i, -i)) << "transition " << j;
     EXPECT_EQ(d.next_observations.col(j), Eigen::Vector3d(i + 1, 10 * (i + 1), -(i + 1))) << "transition " << j;
-    EXPECT_DOUBLE_EQ(d.actions(0, j), 0.1 * i - 0.5);
+    EXPECT_EQ(d.actions(0, j), 0.125 * i - 0.5);
     EXPECT_DOUBLE_EQ(d.rewards(j), 0.5 * i);
     EXPECT_EQ(d.done(j), i == 3) << "transition " << j;  // the timeout never became done
   }
@@ -469,6 +474,7 @@ TEST(D4rlHdf5, RawD4rlFileWithoutNextObservations) {
   EXPECT_EQ(d.metadata.seed, 42u);
   EXPECT_TRUE(std::isnan(d.metadata.behavior_score));
   EXPECT_TRUE(d.metadata.kind.empty());
+  EXPECT_EQ(open_hdf5_objects(), 0);
 }
 
 TEST(D4rlHdf5, SaveLoadRoundTrip) {
@@ -493,6 +499,7 @@ TEST(D4rlHdf5, SaveLoadRoundTrip) {
   EXPECT_EQ(b.metadata.kind, d.metadata.kind);
   EXPECT_EQ(b.metadata.behavior_score, d.metadata.behavior_score);
   EXPECT_EQ(b.metadata.seed, d.metadata.seed);
+  EXPECT_EQ(open_hdf5_objects(), 0);
 
   // Unknown behaviour score stays unknown; saving over an existing file replaces it.
   d.metadata.behavior_score = std::numeric_limits<double>::quiet_NaN();
@@ -547,6 +554,7 @@ TEST(D4rlHdf5, TruncatedNonHdf5AndMissingFiles) {
   const std::string m = message_of<IoError>([&] { load_d4rl_hdf5(cut); });
   EXPECT_HAS(m, cut);
   EXPECT_HAS(m, "truncated");
+  EXPECT_EQ(open_hdf5_objects(), 0);
 
   const std::string text = dir.file("notes.hdf5");
   { std::ofstream(text) << "observations,actions\n1,2\n"; }

@@ -262,8 +262,8 @@ T read_number(const Scalar& s, hid_t mem_type, const std::string& path, const st
   return v;
 }
 
-/// metadata/NAME as a dataset (what save_d4rl_hdf5 writes, and D4RL's style), else as an
-/// attribute NAME of the group metadata; an empty optional-like null Handle if neither exists.
+/// Opens metadata/NAME as a dataset (what save_d4rl_hdf5 writes, and D4RL's style), else as an
+/// attribute NAME of the group metadata; false if neither exists.
 inline bool open_metadata(hid_t file, const std::string& path, const std::string& name, Handle& out,
                           bool& is_attribute) {
   const std::string key = "metadata/" + name;

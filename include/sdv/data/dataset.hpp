@@ -89,7 +89,7 @@ inline void check_lengths(const Dataset& d, const std::string& where) {
 /// Throws InvalidArgument naming the field and the first bad transition. `action_bound` is the
 /// half-width of the action box (D4RL MuJoCo: 1); pass infinity to skip the range check.
 inline void validate(const Dataset& d, const std::string& where, double action_bound = 1.0) {
-  require(!(action_bound <= 0.0) && !std::isnan(action_bound), "action bound must be positive",
+  require(action_bound > 0.0, "action bound must be positive",
           where, "> 0", to_text(action_bound));
   if (d.size() == 0) throw InvalidArgument("empty dataset", where, ">= 1 transition", "0 transitions");
   if (d.obs_dim() == 0)

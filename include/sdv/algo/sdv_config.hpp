@@ -1,0 +1,149 @@
+#pragma once
+// Every SDV hyperparameter with the spec's defaults, the paper's ablation variants and the
+// per-task presets of the paper's Table 4 (plus a small-budget preset for Pendulum).
+#include <sdv/algo/reward_shaper.hpp>
+#include <sdv/algo/rollout.hpp>
+#include <sdv/algo/sdv_models.hpp>
+#include <sdv/algo/weighted_mle.hpp>
+#include <sdv/rl/sac.hpp>
+#include <sdv/value/expectile_value_learner.hpp>
+
+#include <map>
+#include <string>
+#include <vector>
+
+namespace sdv::algo {
+
+enum class Variant { Sdv, SdvB, SdvP, SdvN };
+
+inline const char* to_string(Variant v) {
+  switch (v) {
+    case Variant::Sdv: return "sdv";
+    case Variant::SdvB: return "sdv-b";
+    case Variant::SdvP: return "sdv-p";
+    case Variant::SdvN: return "sdv-n";
+  }
+  return "?";
+}
+
+inline Variant variant_from_string(const std::string& s) {
+  if (s == "sdv") return Variant::Sdv;
+  if (s == "sdv-b") return Variant::SdvB;
+  if (s == "sdv-p") return Variant::SdvP;
+  if (s == "sdv-n") return Variant::SdvN;
+  throw InvalidArgument("unknown variant '" + s + "'", "variant", "sdv, sdv-b, sdv-p or sdv-n", s);
+}
+
+enum class RewardScaling { None, Iql };
+
+struct SdvConfig {
+  // phase 1: models and values
+  std::int64_t model_steps = 500000;
+  Index batch_size = 256;
+  double alpha = 10.0;       // advantage weighting (Eq. 10-11)
+  double w_max = 100.0;
+  double model_lr = 1e-4;
+  ModelsConfig models;       // widths, activations, variance mode, delta
+  value::ExpectileConfig value;  // twin V/Q, tau, gamma, beta, lr
+  bool normalize_states = true;
+  RewardScaling reward_scaling = RewardScaling::None;
+  double holdout_fraction = 0.0;  // > 0: report holdout NLL and MSE
+  // phase 2: policy
+  std::int64_t epochs = 1000;
+  std::int64_t steps_per_epoch = 1000;
+  RolloutConfig rollout;     // 50 000 starts, k
+  double real_fraction = 0.5;  // f
+  ShapingConfig shaping;     // lambda, mean/sample, norm
+  Index model_buffer_capacity = 1000000;
+  rl::SacConfig sac;
+  int eval_every = 1;        // epochs
+  int eval_episodes = 10;
+  std::int64_t log_every = 1000;  // phase-1 steps between log rows
+  std::uint64_t seed = 0;
+  Variant variant = Variant::Sdv;
+
+  /// Sets exactly what the paper's ablation changes: alpha = 0 for SDV-b and SDV-n, lambda = 0
+  /// for SDV-p and SDV-n.
+  void apply_variant(Variant v) {
+    variant = v;
+    if (v == Variant::SdvB || v == Variant::SdvN) alpha = 0.0;
+    if (v == Variant::SdvP || v == Variant::SdvN) shaping.lambda = 0.0;
+  }
+
+  void validate() const {
+    const char* w = "SdvConfig";
+    require(model_steps >= 0, "model steps must be >= 0", w, ">= 0", to_text(model_steps));
+    require(batch_size >= 1, "batch size must be positive", w, ">= 1", to_text(batch_size));
+    require(real_fraction >= 0 && real_fraction <= 1, "real data fraction f out of range", w, "[0, 1]", to_text(real_fraction));
+    require(epochs >= 1 && steps_per_epoch >= 1, "epochs and steps per epoch must be positive", w, ">= 1",
+            to_text(epochs) + " epochs, " + to_text(steps_per_epoch) + " steps");
+    require(model_buffer_capacity >= 1, "model buffer capacity must be positive", w, ">= 1", to_text(model_buffer_capacity));
+    require(eval_every >= 1 && eval_episodes >= 1, "evaluation period and episodes must be positive", w, ">= 1",
+            to_text(eval_every) + ", " + to_text(eval_episodes));
+    require(holdout_fraction >= 0 && holdout_fraction < 1, "holdout fraction out of range", w, "[0, 1)", to_text(holdout_fraction));
+    require(log_every >= 1, "log period must be positive", w, ">= 1", to_text(log_every));
+    WeightedMleConfig{alpha, w_max, model_lr}.validate(w);
+    shaping.validate(w);
+    rollout.validate(w);
+  }
+};
+
+/// Per-task settings (f, lambda, k) of the paper's Table 4.
+struct TaskPreset {
+  double f, lambda;
+  int k;
+  bool iql_rewards;
+};
+
+inline const std::map<std::string, TaskPreset>& task_presets() {
+  static const std::map<std::string, TaskPreset> presets = {
+      {"halfcheetah-random", {0.1, 0.5, 2, true}},
+      {"hopper-random", {0.8, 0.5, 1, true}},
+      {"walker2d-random", {0.5, 1.0, 1, true}},
+      {"halfcheetah-medium-replay", {0.9, 0.5, 2, true}},
+      {"hopper-medium-replay", {0.9, 1.5, 5, true}},
+      {"walker2d-medium-replay", {0.9, 1.0, 2, true}},
+      {"halfcheetah-medium", {0.8, 0.5, 1, true}},
+      {"hopper-medium", {0.1, 5.0, 1, true}},
+      {"walker2d-medium", {0.8, 1.0, 1, true}},
+      // Built-in tasks. Pendulum's budget is cut so the quickstart runs in minutes.
+      {"pendulum-medium-replay", {0.5, 1.0, 5, false}},
+      {"pendulum-medium", {0.5, 1.0, 5, false}},
+      {"pendulum-random", {0.5, 1.0, 5, false}},
+      {"toy-discrete", {0.5, 1.0, 5, false}},
+      {"toy-continuous", {0.5, 1.0, 5, false}},
+  };
+  return presets;
+}
+
+inline std::string preset_names() {
+  std::string s;
+  for (const auto& [k, v] : task_presets()) s += (s.empty() ? "" : ", ") + k;
+  return s;
+}
+
+/// The spec's defaults for a task with these dimensions, with the named preset applied.
+inline SdvConfig make_config(Index obs_dim, Index act_dim, const std::string& preset) {
+  SdvConfig c;
+  c.models.obs_dim = c.value.obs_dim = c.sac.obs_dim = obs_dim;
+  c.models.act_dim = c.value.act_dim = c.sac.act_dim = act_dim;
+  if (!preset.empty()) {
+    const auto it = task_presets().find(preset);
+    if (it == task_presets().end())
+      throw InvalidArgument("unknown preset '" + preset + "'", "make_config", preset_names(), preset);
+    c.real_fraction = it->second.f;
+    c.shaping.lambda = it->second.lambda;
+    c.rollout.horizon = it->second.k;
+    c.reward_scaling = it->second.iql_rewards ? RewardScaling::Iql : RewardScaling::None;
+    if (preset.rfind("pendulum", 0) == 0) {
+      c.model_steps = 5000;
+      c.epochs = 20;
+      c.rollout.num_starts = 5000;
+      c.model_buffer_capacity = 200000;
+      c.eval_episodes = 5;
+    }
+  }
+  return c;
+}
+
+}  // namespace sdv::algo

@@ -1,0 +1,40 @@
+#pragma once
+// A CSV file with a fixed header, flushed after every row so a crashed run keeps its log.
+#include <sdv/core/error.hpp>
+
+#include <fstream>
+#include <initializer_list>
+#include <string>
+#include <vector>
+
+namespace sdv::io {
+
+class CsvLogger {
+ public:
+  CsvLogger() = default;
+  CsvLogger(const std::string& path, std::vector<std::string> columns) : path_(path), columns_(std::move(columns)) {
+    out_.open(path);
+    if (!out_) throw IoError("cannot open CSV file for writing", path);
+    for (std::size_t i = 0; i < columns_.size(); ++i) out_ << (i ? "," : "") << columns_[i];
+    out_ << '\n';
+    out_.precision(10);
+    out_.flush();
+  }
+  bool is_open() const { return out_.is_open(); }
+  void row(std::initializer_list<double> values) {
+    if (!out_.is_open()) return;
+    if (values.size() != columns_.size())
+      throw Error("CSV row has the wrong number of values", path_, to_text(columns_.size()), to_text(values.size()));
+    std::size_t i = 0;
+    for (double v : values) out_ << (i++ ? "," : "") << v;
+    out_ << '\n';
+    out_.flush();
+  }
+
+ private:
+  std::string path_;
+  std::vector<std::string> columns_;
+  std::ofstream out_;
+};
+
+}  // namespace sdv::io

@@ -1,0 +1,272 @@
+#include "gradcheck.hpp"
+
+#include <sdv/algo/learned_mdp.hpp>
+#include <sdv/algo/reward_shaper.hpp>
+#include <sdv/algo/rollout.hpp>
+#include <sdv/algo/sdv_config.hpp>
+#include <sdv/algo/weighted_mle.hpp>
+#include <sdv/value/expectile_value_learner.hpp>
+
+#include <gtest/gtest.h>
+
+using namespace sdv;
+
+namespace {
+data::TransitionBatch<double> random_batch(Index O, Index A, Index B, Rng& rng) {
+  data::TransitionBatch<double> b;
+  b.resize(O, A, B);
+  for (Index j = 0; j < B; ++j) {
+    for (Index i = 0; i < O; ++i) b.obs(i, j) = rng.normal(), b.next_obs(i, j) = rng.normal();
+    for (Index i = 0; i < A; ++i) b.act(i, j) = rng.uniform(-1, 1);
+    b.reward(j) = rng.normal();
+    b.done(j) = j % 3 == 0 ? 1.0 : 0.0;
+  }
+  return b;
+}
+
+value::ExpectileConfig small_value(Index B) {
+  value::ExpectileConfig c;
+  c.obs_dim = 3;
+  c.act_dim = 2;
+  c.width = 8;
+  c.depth = 2;
+  c.batch_size = B;
+  return c;
+}
+}  // namespace
+
+TEST(Expectile, LossAndGradientAsymmetry) {
+  // tau = 0.7: positive residuals weigh 0.7, negative ones 0.3.
+  EXPECT_DOUBLE_EQ(value::expectile_loss(2.0, 0.7), 0.7 * 4.0);
+  EXPECT_DOUBLE_EQ(value::expectile_loss(-2.0, 0.7), 0.3 * 4.0);
+  EXPECT_DOUBLE_EQ(value::expectile_loss_grad(2.0, 0.7), 2 * 0.7 * 2.0);
+  EXPECT_DOUBLE_EQ(value::expectile_loss_grad(-2.0, 0.7), 2 * 0.3 * -2.0);
+  EXPECT_DOUBLE_EQ(value::expectile_loss(1.5, 0.5), 0.5 * 2.25);  // tau = 0.5 is half the MSE
+}
+
+class ValueGradient : public ::testing::TestWithParam<bool> {};
+
+TEST_P(ValueGradient, VAndQLossesMatchFiniteDifferences) {
+  Rng rng(1);
+  auto cfg = small_value(7);
+  cfg.v_loss_on_min = GetParam();
+  value::ExpectileValueLearner<double> vl(cfg, rng);
+  // Make the target differ from Q so the V loss is not trivially symmetric.
+  vl.q_target(0).params() *= 1.3;
+  const auto b = random_batch(3, 2, 7, rng);
+  vl.v_loss_and_gradients(b);
+  for (int k = 0; k < 2; ++k) {
+    const Vector<double> g = vl.v(k).grads();
+    EXPECT_LT(gradcheck::max_gradient_error(vl.v(k).params(), g, [&] { return vl.v_loss_and_gradients(b); }), 1e-6);
+  }
+  vl.q_loss_and_gradients(b);
+  for (int k = 0; k < 2; ++k) {
+    const Vector<double> g = vl.q(k).grads();
+    EXPECT_LT(gradcheck::max_gradient_error(vl.q(k).params(), g, [&] { return vl.q_loss_and_gradients(b); }), 1e-6);
+  }
+}
+INSTANTIATE_TEST_SUITE_P(PerHeadAndMin, ValueGradient, ::testing::Values(false, true));
+
+TEST(Expectile, AdvantagesMatchHandComputation) {
+  Rng rng(2);
+  auto cfg = small_value(4);
+  value::ExpectileValueLearner<double> vl(cfg, rng);
+  const auto b = random_batch(3, 2, 4, rng);
+  Vector<double> at, ag;
+  vl.advantages(b, at, ag);
+  nn::Mlp<double>::Workspace ws;
+  for (Index j = 0; j < 4; ++j) {
+    const auto head_min = [&](nn::Mlp<double>& a, nn::Mlp<double>& c, const Vector<double>& x) {
+      const double first = a.forward(ws, x)(0, 0);  // copy: the workspace is reused below
+      const double second = c.forward(ws, x)(0, 0);
+      return std::min(first, second);
+    };
+    const double vn = head_min(vl.v(0), vl.v(1), b.next_obs.col(j));
+    const double vs = head_min(vl.v(0), vl.v(1), b.obs.col(j));
+    Vector<double> sa(5);
+    sa << b.obs.col(j), b.act.col(j);
+    const double qh = head_min(vl.q_target(0), vl.q_target(1), sa);
+    const double backup = b.reward(j) + 0.99 * (1 - b.done(j)) * vn;
+    EXPECT_NEAR(at(j), backup - qh, 1e-12);
+    EXPECT_NEAR(ag(j), backup - vs, 1e-12);
+  }
+  cfg.advantage_ignores_done = true;  // the paper's formula: no (1 - d)
+  Rng rng2(2);
+  value::ExpectileValueLearner<double> vl2(cfg, rng2);
+  vl2.advantages(b, at, ag);
+  Vector<double> at1, ag1;
+  vl.advantages(b, at1, ag1);
+  EXPECT_NE(at(0), at1(0));  // column 0 is terminal
+  EXPECT_EQ(at(1), at1(1));
+}
+
+TEST(WeightedMle, WeightsAreClippedExponentials) {
+  Vector<double> adv(4), w;
+  adv << -1.0, 0.0, 0.2, 5.0;
+  algo::advantage_weights(adv, 10.0, 100.0, w);
+  EXPECT_DOUBLE_EQ(w(0), std::exp(-10.0));
+  EXPECT_DOUBLE_EQ(w(1), 1.0);
+  EXPECT_DOUBLE_EQ(w(2), std::exp(2.0));
+  EXPECT_DOUBLE_EQ(w(3), 100.0);  // exp(50) clipped
+  algo::advantage_weights(adv, -2.0, 100.0, w);
+  EXPECT_DOUBLE_EQ(w(0), std::exp(2.0));  // negative alpha: pessimistic
+  Vector<float> huge(1), wf;
+  huge << 1e30f;
+  algo::advantage_weights(huge, 10.0, 100.0, wf);
+  EXPECT_EQ(wf(0), 100.0f);  // exp overflow to inf is clipped
+  algo::advantage_weights(adv, 0.0, 100.0, w);
+  EXPECT_TRUE(w.isOnes());
+}
+
+TEST(WeightedMle, AlphaZeroEqualsPlainMle) {
+  models::GaussianMlpConfig mc;
+  mc.in_dim = 3;
+  mc.out_dim = 2;
+  mc.width = 8;
+  mc.depth = 2;
+  Rng r1(3), r2(3);
+  models::GaussianMlp<double> a(mc), b(mc);
+  a.init_pytorch_default(r1);
+  b.init_pytorch_default(r2);
+  algo::WeightedMleTrainer<double> weighted(a, {.alpha = 0.0, .w_max = 100, .lr = 1e-3});
+  nn::Adam<double> plain(b.params().size(), {.lr = 1e-3});
+  models::GaussianMlp<double>::Workspace wa, wb;
+  Rng data(4);
+  for (int it = 0; it < 5; ++it) {
+    Matrix<double> x = Matrix<double>::Random(3, 16), y = Matrix<double>::Random(2, 16);
+    Vector<double> adv = Vector<double>::Random(16);  // ignored at alpha = 0
+    a.prepare(wa, 16);
+    wa.net.input = x;
+    const double la = weighted.step(wa, y, &adv).loss;
+    b.forward(wb, x);
+    const double lb = b.loss_and_backward(wb, y, nullptr);
+    plain.step(b.params(), b.grads());
+    EXPECT_DOUBLE_EQ(la, lb);
+  }
+  EXPECT_TRUE(a.params() == b.params());
+}
+
+TEST(RewardShaper, MatchesHandComputation) {
+  algo::ShapingConfig c;
+  c.lambda = 2.0;
+  c.r_min = -1.0;
+  c.r_max = 1.0;
+  Vector<double> s(2), g(2);
+  s << 1.0, 2.0;
+  g << 4.0, 6.0;  // distance 5 (L2), 7 (L1)
+  double r = 3.0;  // clipped to 1
+  EXPECT_DOUBLE_EQ(algo::shape_reward<double>(c, s, g, r), 10.0);
+  EXPECT_DOUBLE_EQ(r, 1.0 - 10.0);
+  c.norm = algo::PenaltyNorm::L1;
+  r = -5.0;  // clipped to -1
+  EXPECT_DOUBLE_EQ(algo::shape_reward<double>(c, s, g, r), 14.0);
+  EXPECT_DOUBLE_EQ(r, -1.0 - 14.0);
+  c.lambda = -1;
+  EXPECT_THROW(c.validate("t"), InvalidArgument);
+}
+
+TEST(Variants, SetExactlyTheSpecParameters) {
+  const auto base = algo::make_config(17, 6, "hopper-medium");
+  EXPECT_EQ(base.real_fraction, 0.1);
+  EXPECT_EQ(base.shaping.lambda, 5.0);
+  EXPECT_EQ(base.rollout.horizon, 1);
+  EXPECT_EQ(base.alpha, 10.0);
+  for (auto v : {algo::Variant::Sdv, algo::Variant::SdvB, algo::Variant::SdvP, algo::Variant::SdvN}) {
+    auto c = base;
+    c.apply_variant(v);
+    const bool no_alpha = v == algo::Variant::SdvB || v == algo::Variant::SdvN;
+    const bool no_lambda = v == algo::Variant::SdvP || v == algo::Variant::SdvN;
+    EXPECT_EQ(c.alpha, no_alpha ? 0.0 : 10.0) << algo::to_string(v);
+    EXPECT_EQ(c.shaping.lambda, no_lambda ? 0.0 : 5.0) << algo::to_string(v);
+    // Nothing else changes.
+    EXPECT_EQ(c.real_fraction, base.real_fraction);
+    EXPECT_EQ(c.rollout.horizon, base.rollout.horizon);
+    EXPECT_EQ(c.model_steps, base.model_steps);
+  }
+  EXPECT_THROW(algo::make_config(17, 6, "hopper-expert-v9"), InvalidArgument);
+  EXPECT_THROW(algo::variant_from_string("sdv-x"), InvalidArgument);
+  auto bad = base;
+  bad.real_fraction = 1.5;
+  EXPECT_THROW(bad.validate(), InvalidArgument);
+  bad = base;
+  bad.rollout.horizon = 0;
+  EXPECT_THROW(bad.validate(), InvalidArgument);
+}
+
+namespace {
+// Terminates every state whose first coordinate (raw units) exceeds 0.
+struct FirstCoordinatePositive {
+  template <class S>
+  void operator()(const Matrix<S>&, const Matrix<S>&, const Matrix<S>& next, Vector<S>& done) const {
+    for (Index j = 0; j < next.cols(); ++j) done(j) = next(0, j) > S(0) ? S(1) : S(0);
+  }
+};
+}  // namespace
+
+TEST(Rollout, StopsTerminatedBranchesAndNeverExceedsK) {
+  Rng rng(5);
+  algo::ModelsConfig mc;
+  mc.obs_dim = 2;
+  mc.act_dim = 1;
+  mc.transition_width = mc.guidance_width = 8;
+  algo::SdvModels<float> m(mc, data::Normalizer<float>(2), rng);
+  m.transition.init_pytorch_default(rng);
+  // Next-state noise std 1: about half the branches terminate at each step.
+  m.transition.raw_log_std().setZero();
+  algo::ShapingConfig sc;
+  sc.lambda = 1.0;
+  algo::LearnedMdp<float, FirstCoordinatePositive> mdp(m, sc, {});
+  const int k = 4;
+  algo::Rollout<float, FirstCoordinatePositive> ro({.num_starts = 1000, .horizon = k, .chunk = 300}, mdp);
+  rl::TanhGaussianActor<float> actor(2, 1, 8, 1);
+  actor.net().init_pytorch_default(rng);
+  data::ReplayBuffer<float> starts(2, 1, 10), model(2, 1, 100000);
+  for (int i = 0; i < 10; ++i) starts.add(Vector<float>::Constant(2, -1.0f), Vector<float>::Zero(1), 0.0, Vector<float>::Zero(2), 0.0);
+  const auto st = ro.run(actor, starts, model, rng);
+  EXPECT_LE(st.transitions, 1000 * k);
+  EXPECT_GT(st.terminated, 0);
+  EXPECT_LT(st.transitions, 1000 * k);
+  EXPECT_EQ(model.size(), st.transitions);
+  // A branch that terminated contributes no later transition: every branch contributes its
+  // steps up to and including its terminal step, so #transitions = sum over branches of their
+  // lengths, and the number of terminal transitions equals st.terminated.
+  Index terminal = 0;
+  for (Index i = 0; i < model.size(); ++i) {
+    terminal += model.done(i) > 0.5f;
+    EXPECT_EQ(model.done(i) > 0.5f, model.next_obs(i)(0) > 0.0f);
+  }
+  EXPECT_EQ(terminal, st.terminated);
+  // Survivors after k steps: 1000 - terminated; lengths sum to transitions.
+  EXPECT_GE(st.transitions, 1000 + (1000 - st.terminated));
+}
+
+TEST(LearnedMdp, ShapedRewardUsesGuidanceMeanAndClip) {
+  Rng rng(6);
+  algo::ModelsConfig mc;
+  mc.obs_dim = 2;
+  mc.act_dim = 1;
+  mc.transition_width = mc.guidance_width = 4;
+  algo::SdvModels<double> m(mc, data::Normalizer<double>(2), rng);
+  // Deterministic constant models: T predicts s' = (1, 1), r = 5 with tiny noise; g predicts (1, 4).
+  m.transition.params().setZero();
+  m.transition.net().bias(m.transition.net().num_layers() - 1) << 1.0, 1.0, 5.0;
+  m.transition.raw_log_std().setConstant(-5.0);
+  m.guidance.params().setZero();
+  m.guidance.net().bias(m.guidance.net().num_layers() - 1) << 1.0, 4.0;
+  m.guidance.raw_log_std().setConstant(-5.0);
+  algo::ShapingConfig sc;
+  sc.lambda = 0.5;
+  sc.use_mean_next_state = true;
+  sc.r_min = -2;
+  sc.r_max = 2;
+  algo::LearnedMdp<double, envs::NeverTerminates> mdp(m, sc, {});
+  algo::LearnedMdp<double, envs::NeverTerminates>::Workspace ws;
+  Matrix<double> obs = Matrix<double>::Zero(2, 3), act = Matrix<double>::Zero(1, 3), next(2, 3);
+  Vector<double> r(3), done(3);
+  mdp.step(ws, obs, act, rng, next, r, done);
+  for (Index j = 0; j < 3; ++j) {
+    EXPECT_NEAR(r(j), 2.0 - 0.5 * 3.0, 1e-12);  // clip(5) = 2, distance |(1,1) - (1,4)| = 3
+    EXPECT_NEAR(next(0, j), 1.0, 0.05);
+    EXPECT_EQ(done(j), 0.0);
+  }
+}
