@@ -1,8 +1,21 @@
 add_executable(sdv_online_sac sdv_online_sac.cpp)
 target_link_libraries(sdv_online_sac PRIVATE sdv_project_options)
 
+# Writes HDF5 files when HDF5 was found; otherwise it makes the datasets and prints summaries.
+add_executable(sdv_make_dataset sdv_make_dataset.cpp)
+target_link_libraries(sdv_make_dataset PRIVATE sdv_project_options)
+
 # Needs HDF5 (the sdv_hdf5 target exists only when it was found).
 if(TARGET sdv_hdf5)
   add_executable(sdv_dataset_info sdv_dataset_info.cpp)
   target_link_libraries(sdv_dataset_info PRIVATE sdv_project_options)
 endif()
+
+add_executable(sdv_quickstart sdv_quickstart.cpp)
+target_link_libraries(sdv_quickstart PRIVATE sdv_project_options)
+target_compile_definitions(sdv_quickstart PRIVATE SDV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+find_package(Threads REQUIRED)
+target_link_libraries(sdv_quickstart PRIVATE Threads::Threads)
+
+add_executable(sdv_train sdv_train.cpp)
+target_link_libraries(sdv_train PRIVATE sdv_project_options)

@@ -19,6 +19,8 @@ sdv_test(sdv_test_sdv test_sdv.cpp)
 # Dataset, normaliser, reward scale and the D4RL HDF5 loader; turns on Eigen's no-allocation
 # guard (EIGEN_RUNTIME_NO_MALLOC) for the normaliser, hence its own executable.
 sdv_test(sdv_test_dataset test_dataset.cpp)
+# Dataset collection (random / medium / medium-replay / expert) with tiny SAC networks.
+sdv_test(sdv_test_collect test_collect.cpp)
 
 # D4RL files as h5py writes them (bool flags, vlen strings) through sdv_dataset_info, when a
 # python3 with h5py is there (Debian: python3-h5py). sdv_dataset_info is defined later (examples/),

@@ -90,7 +90,12 @@ class SdvPipeline {
             "obs " + to_text(dataset.obs_dim()) + ", act " + to_text(dataset.act_dim()) + " (dataset)");
     require(cfg_.models.obs_dim == env_.obs_dim() && cfg_.models.act_dim == env_.act_dim(),
             "config dimensions differ from the environment's", w, to_text(env_.obs_dim()), to_text(cfg_.models.obs_dim));
-    reward_scale_ = cfg_.reward_scaling == RewardScaling::Iql ? data::fit_iql_reward_scale(dataset) : data::RewardScale{};
+    if (cfg_.reward_scaling == RewardScaling::Iql) reward_scale_ = data::fit_iql_reward_scale(dataset);
+    if (cfg_.reward_scaling == RewardScaling::MaxAbs) {
+      const double m = dataset.rewards.cwiseAbs().maxCoeff();
+      require(m > 0, "cannot scale rewards by their maximum: all rewards are 0", "SdvPipeline", "a non-zero reward", "0");
+      reward_scale_.scale = 1.0 / m;
+    }
     data::Normalizer<S> norm = cfg_.normalize_states ? data::Normalizer<S>::fit(dataset.observations)
                                                      : data::Normalizer<S>(dataset.obs_dim());
     models_ = SdvModels<S>(cfg_.models, std::move(norm), rng_init_);

@@ -34,7 +34,10 @@ inline Variant variant_from_string(const std::string& s) {
   throw InvalidArgument("unknown variant '" + s + "'", "variant", "sdv, sdv-b, sdv-p or sdv-n", s);
 }
 
-enum class RewardScaling { None, Iql };
+/// How rewards are rescaled before training: not at all, IQL's 1000 / (return range) (MuJoCo),
+/// or by 1 / max |r| so that per-step rewards lie in [-1, 1] (tasks whose raw reward scale makes
+/// exp(alpha * A) saturate, e.g. Pendulum's rewards of -16..0).
+enum class RewardScaling { None, Iql, MaxAbs };
 
 struct SdvConfig {
   // phase 1: models and values
@@ -136,11 +139,16 @@ inline SdvConfig make_config(Index obs_dim, Index act_dim, const std::string& pr
     c.rollout.horizon = it->second.k;
     c.reward_scaling = it->second.iql_rewards ? RewardScaling::Iql : RewardScaling::None;
     if (preset.rfind("pendulum", 0) == 0) {
-      c.model_steps = 5000;
-      c.epochs = 20;
+      // A budget for minutes, not hours: fewer, faster model steps (lr 1e-3: at 1e-4 the learned
+      // log-std moves too little in a few thousand steps and the models' samples stay noisy),
+      // rewards in [-1, 0] so that exp(alpha * A) does not saturate at alpha = 10, and a short
+      // policy phase (SAC solves Pendulum in ~5 000 steps).
+      c.model_steps = 4000;
+      c.model_lr = 1e-3;
+      c.reward_scaling = RewardScaling::MaxAbs;
+      c.epochs = 12;
       c.rollout.num_starts = 5000;
       c.model_buffer_capacity = 200000;
-      c.eval_episodes = 5;
     }
   }
   return c;

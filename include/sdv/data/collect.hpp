@@ -1,5 +1,5 @@
 #pragma once
-// D4RL-style dataset collection on any envs::Environment (Fu et al. 2020, section 5):
+// D4RL-style dataset collection on any envs::Environment (Fu et al. 2020):
 //   random         a randomly initialised SAC actor, sampled stochastically;
 //   medium         SAC trained online until its deterministic evaluation reaches a target
 //                  normalised score (D4RL: about 1/3 of expert), then sampled stochastically;

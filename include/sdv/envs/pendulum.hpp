@@ -19,8 +19,12 @@ namespace sdv::envs {
 /// one sdv::Rng(2024) drawing each reset and then each action a ~ U(-1, 1), gave
 /// -1228.04 +- 286.72 (std over episodes; standard error of the mean 9.07).
 inline constexpr double kPendulumRandomReturn = -1228.04;
-/// placeholder until measured from a trained SAC policy (see issue 3)
-inline constexpr double kPendulumExpertReturn = -145.0;
+/// Mean return of a trained SAC policy, measured with this class: sdv_online_sac with its defaults
+/// (20000 steps, 1000 random start steps, widths 256, batch 256, lr 3e-4), then the final
+/// deterministic policy evaluated over 100 episodes, for seeds 0-4: -128.99, -141.85, -155.29,
+/// -152.52, -135.08 (each +- about 80 std over episodes). Mean -142.75; std over seeds 11.2,
+/// standard error 5.0. Training curves are flat from about 8000 steps on, so this is converged.
+inline constexpr double kPendulumExpertReturn = -142.75;
 
 /// Python's x % m for m > 0 (result in [0, m)), which std::fmod is not for negative x.
 inline double python_mod(double x, double m) {

@@ -1,0 +1,205 @@
+// D4RL-style datasets (random, medium, medium-replay, expert, medium-expert) on a built-in
+// environment, written as DIR/<env>-<kind>.hdf5 in the layout sdv_dataset_info and D4RL read.
+#include <sdv/data/collect.hpp>
+#include <sdv/data/dataset.hpp>
+#include <sdv/envs/pendulum.hpp>
+#include <sdv/io/cli.hpp>
+
+#if defined(SDV_WITH_HDF5)
+#include <sdv/data/d4rl_hdf5.hpp>
+#endif
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <functional>
+#include <map>
+#include <string>
+#include <vector>
+
+#if defined(_OPENMP)
+#include <omp.h>
+#endif
+
+using namespace sdv;
+
+namespace {
+
+/// Per-environment defaults, used where the flag is not given.
+struct EnvDefaults {
+  Index steps;
+  double medium_target;  // normalised score: where medium training stops
+  double expert_target;
+  std::int64_t max_train_steps;
+  std::int64_t eval_every;  // often enough not to overshoot the medium target by much
+};
+
+constexpr const char* kProgram = "sdv_make_dataset";
+
+std::vector<std::string> parse_kinds(const std::string& text) {
+  std::vector<std::string> kinds;
+  std::size_t pos = 0;
+  while (pos <= text.size()) {
+    const std::size_t comma = text.find(',', pos);
+    const std::string k = text.substr(pos, comma == std::string::npos ? std::string::npos : comma - pos);
+    if (k == "all") kinds.insert(kinds.end(), {"random", "medium", "medium-replay"});
+    else kinds.push_back(k);
+    if (comma == std::string::npos) break;
+    pos = comma + 1;
+  }
+  const auto& known = data::dataset_kinds();
+  for (const auto& k : kinds)
+    if (std::find(known.begin(), known.end(), k) == known.end())
+      throw InvalidArgument("unknown dataset kind '" + k + "'", kProgram,
+                            "random, medium, medium-replay, expert, medium-expert or all (comma-separated)", k);
+  return kinds;
+}
+
+template <envs::Environment Env>
+int run(Env env, const EnvDefaults& def, const io::Cli& cli) {
+  data::CollectConfig cfg;
+  cfg.n_steps = cli.has("steps") ? cli.integer("steps", 1, 100000000) : def.steps;
+  cfg.medium_target = cli.has("target-score") ? cli.num("target-score") : def.medium_target;
+  cfg.expert_target = cli.has("expert-target-score") ? cli.num("expert-target-score") : def.expert_target;
+  cfg.max_train_steps = cli.has("max-train-steps") ? cli.integer("max-train-steps", 1, 100000000) : def.max_train_steps;
+  cfg.sac.actor_width = cfg.sac.critic_width = cli.integer("hidden", 1, 1 << 16);
+  cfg.online.start_steps = cli.integer("start-steps", 0);
+  cfg.online.eval_every = cli.has("eval-every") ? cli.integer("eval-every", 1) : def.eval_every;
+  cfg.online.eval_episodes = static_cast<int>(cli.integer("eval-episodes", 1, 100000));
+  cfg.behavior_episodes = static_cast<int>(cli.integer("behavior-episodes", 1, 100000));
+  cfg.progress_every = std::max<Index>(1, cfg.n_steps / 5);
+  cfg.seed = static_cast<std::uint64_t>(cli.integer("seed", 0));
+  const std::vector<std::string> kinds = parse_kinds(cli.str("kind"));
+  cfg.validate();
+
+  // Fail on an unwritable --out before minutes of training, not after.
+  const std::string out_dir = cli.str("out");
+#if defined(SDV_WITH_HDF5)
+  const bool write = !out_dir.empty();
+  if (write) {
+    std::error_code ec;
+    std::filesystem::create_directories(out_dir, ec);
+    if (ec || !std::filesystem::is_directory(out_dir))
+      throw IoError("cannot create output directory", out_dir, "a writable directory", ec.message());
+  }
+#else
+  std::printf("%s: HDF5 is not available (built without SDV_WITH_HDF5): the datasets are made in "
+              "memory and summarised, not written%s\n",
+              kProgram, out_dir.empty() ? "" : (" to " + out_dir).c_str());
+#endif
+
+  const auto t0 = std::chrono::steady_clock::now();
+  auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
+  std::printf("%s: %s, kinds", kProgram, env.name().c_str());
+  for (const auto& k : kinds) std::printf(" %s", k.c_str());
+  std::printf("; %lld transitions each, medium target %.1f, expert target %.1f, training cap %lld steps, seed %llu\n",
+              static_cast<long long>(cfg.n_steps), cfg.medium_target, cfg.expert_target,
+              static_cast<long long>(cfg.max_train_steps), static_cast<unsigned long long>(cfg.seed));
+  std::fflush(stdout);
+
+  double last_print = -1e9;
+  const auto observer = [&](const data::CollectEvent& e) {
+    const double now = elapsed();
+    // A line every couple of seconds is enough to see that it moves.
+    if (!e.done && now - last_print < 2.0) return;
+    last_print = now;
+    if (e.phase == data::CollectEvent::Phase::Train) {
+      const double target = e.kind == "expert" ? cfg.expert_target : cfg.medium_target;
+      std::printf("[%7.1fs] %-7s training step %7lld / %lld  eval score %6.1f (target %.1f)%s\n", now,
+                  e.kind.c_str(), static_cast<long long>(e.step), static_cast<long long>(e.total), e.score,
+                  target,
+                  !e.done ? "" : e.score >= target ? "  reached" : "  step cap reached, target NOT reached");
+    } else {
+      std::printf("[%7.1fs] %-7s collected %8lld / %lld transitions\n", now, e.kind.c_str(),
+                  static_cast<long long>(e.step), static_cast<long long>(e.total));
+    }
+    std::fflush(stdout);
+  };
+  const std::vector<data::Dataset> made = data::make_datasets(env, kinds, cfg, observer);
+
+  std::printf("\n%-26s %10s %9s %9s %9s %12s %10s\n", "dataset", "size", "episodes", "terminals", "timeouts",
+              "mean return", "score");
+  for (const auto& d : made) {
+    const auto eps = data::episodes(d);
+    auto returns = data::episode_returns(d, eps);
+    // The last episode is usually cut by the end of the collection; its return would bias the mean.
+    if (returns.size() > 1) returns.pop_back();
+    double mean = 0;
+    for (double r : returns) mean += r / static_cast<double>(returns.size());
+    int terminals = 0, timeouts = 0;
+    for (std::size_t i = 0; i < d.terminals.size(); ++i) {
+      terminals += d.terminals[i];
+      timeouts += d.timeouts[i];
+    }
+    const std::string name = d.metadata.env + "-" + d.metadata.kind;
+    std::printf("%-26s %10lld %9zu %9d %9d %12.2f %10.1f\n", name.c_str(), static_cast<long long>(d.size()),
+                eps.size(), terminals, timeouts, mean, d.metadata.behavior_score);
+  }
+  std::printf("(mean return: over the episodes in the data but the last, which is usually cut; score: the behaviour "
+              "policy's normalised mean return, evaluated on fresh episodes (replay: over its finished "
+              "training episodes))\n");
+#if defined(SDV_WITH_HDF5)
+  if (write)
+    for (const auto& d : made) {
+      const std::string path = (std::filesystem::path(out_dir) / (d.metadata.env + "-" + d.metadata.kind + ".hdf5")).string();
+      data::save_d4rl_hdf5(path, d);
+      std::printf("wrote %s\n", path.c_str());
+    }
+#endif
+  std::printf("total time %.1fs\n", elapsed());
+  return 0;
+}
+
+// One line per built-in environment: its name, class and defaults.
+const std::map<std::string, std::function<int(const io::Cli&)>>& environments() {
+  static const std::map<std::string, std::function<int(const io::Cli&)>> envs = {
+      // Pendulum: 50 (halfway to expert) is a policy that swings up only some of the time. Its
+      // score climbs from 20 to 90 within 500 training steps, hence evaluations every 100.
+      {"pendulum", [](const io::Cli& c) { return run(envs::Pendulum(), {50000, 50.0, 95.0, 30000, 100}, c); }},
+  };
+  return envs;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  return io::run_main(kProgram, [&] {
+    std::string names;
+    for (const auto& [name, _] : environments()) names += (names.empty() ? "" : ", ") + name;
+    io::Cli cli(kProgram,
+                "Make D4RL-style offline datasets on a built-in environment: random (a randomly initialised\n"
+                "SAC actor), medium (SAC trained until its deterministic evaluation reaches --target-score),\n"
+                "medium-replay (that SAC's replay buffer), expert (SAC trained to --expert-target-score) and\n"
+                "medium-expert (medium then expert). Behaviour policies are sampled stochastically. Files are\n"
+                "DIR/<env>-<kind>.hdf5 in D4RL's layout (needs HDF5; without it, summaries only).");
+    cli.option("env", "pendulum", "environment: " + names)
+        .option("kind", "all", "random, medium, medium-replay, expert, medium-expert, or all "
+                               "(= random, medium, medium-replay); comma-separated list allowed")
+        .option("steps", "", "transitions per random/medium/expert dataset (pendulum: 50000)")
+        .option("target-score", "", "normalised score that ends medium training (pendulum: 50)")
+        .option("expert-target-score", "", "normalised score that ends expert training (pendulum: 95)")
+        .option("max-train-steps", "", "cap on environment steps of each SAC training run (pendulum: 30000)")
+        .option("seed", "0", "random seed")
+        .option("out", "datasets", "output directory (empty: do not write)")
+        .option("threads", "1", "threads for batched maths")
+        .option("hidden", "256", "hidden width of SAC's actor and critics (2 layers each)")
+        .option("start-steps", "1000", "uniform random actions before SAC's first update")
+        .option("eval-every", "", "training steps between deterministic evaluations (pendulum: 100)")
+        .option("eval-episodes", "10", "episodes per training evaluation")
+        .option("behavior-episodes", "100", "episodes that measure each behaviour policy's score");
+    if (!cli.parse(argc, argv)) return 0;
+    const int threads = static_cast<int>(cli.integer("threads", 1, 256));
+#if defined(_OPENMP)
+    omp_set_num_threads(threads);
+#else
+    (void)threads;
+#endif
+    const std::string env = cli.str("env");
+    const auto it = environments().find(env);
+    if (it == environments().end())
+      throw InvalidArgument("unknown environment '" + env + "'", kProgram, names, env);
+    return it->second(cli);
+  });
+}

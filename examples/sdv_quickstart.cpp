@@ -1,0 +1,184 @@
+// The README's main job: on the built-in Pendulum, make a medium-replay dataset, train SDV and
+// SDV-n (plain offline MBPO) on it for several seeds, evaluate both, print a table of normalised
+// scores, and write learning curves (CSV and PNG) and report.json.
+#include <sdv/algo/sdv.hpp>
+#include <sdv/data/collect.hpp>
+#include <sdv/envs/pendulum.hpp>
+#include <sdv/io/cli.hpp>
+#include <sdv/io/csv_logger.hpp>
+#include <sdv/io/json.hpp>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <mutex>
+#include <thread>
+
+#if defined(_OPENMP)
+#include <omp.h>
+#endif
+
+using namespace sdv;
+namespace fs = std::filesystem;
+
+namespace {
+struct RunResult {
+  algo::Variant variant;
+  std::uint64_t seed;
+  algo::SdvReport report;
+};
+
+double mean_of(const std::vector<double>& x) {
+  double s = 0;
+  for (double v : x) s += v;
+  return x.empty() ? NAN : s / static_cast<double>(x.size());
+}
+double std_of(const std::vector<double>& x) {
+  const double m = mean_of(x);
+  double s = 0;
+  for (double v : x) s += (v - m) * (v - m);
+  return x.size() < 2 ? 0.0 : std::sqrt(s / static_cast<double>(x.size() - 1));
+}
+
+std::string find_plot_script(const char* argv0) {
+  // Next to the sources (build tree) or in the installed share directory.
+  for (fs::path p : {fs::path(SDV_SOURCE_DIR) / "scripts" / "plot_curves.py",
+                     fs::absolute(argv0).parent_path() / "plot_curves.py"})
+    if (fs::exists(p)) return p.string();
+  return {};
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  return io::run_main("sdv_quickstart", [&] {
+    io::Cli cli("sdv_quickstart",
+                "Pendulum end to end: make a medium-replay dataset, train SDV and SDV-n on it,\n"
+                "evaluate, and report normalised scores with learning curves.");
+    cli.option("seeds", "3", "seeds per variant")
+        .option("out", "quickstart_out", "output directory")
+        .option("jobs", "2", "runs trained in parallel (each on one thread)")
+        .option("model-steps", "", "phase-1 steps (default: the pendulum preset's)")
+        .option("epochs", "", "phase-2 epochs of 1000 SAC steps (default: the preset's)")
+        .option("dataset-seed", "0", "seed of the behaviour policy that makes the dataset");
+    if (!cli.parse(argc, argv)) return 0;
+    const int seeds = static_cast<int>(cli.integer("seeds", 1, 100));
+    const int jobs = static_cast<int>(cli.integer("jobs", 1, 64));
+    const fs::path out = cli.str("out");
+    fs::create_directories(out);
+    const auto t0 = std::chrono::steady_clock::now();
+    auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
+
+    // 1. The dataset: SAC's replay buffer up to the point where it reached the medium target.
+    envs::Pendulum env;
+    data::CollectConfig cc;
+    cc.seed = static_cast<std::uint64_t>(cli.integer("dataset-seed", 0));
+    cc.medium_target = 50.0;
+    cc.max_train_steps = 20000;
+    cc.n_steps = 1000;
+    std::printf("[%6.1fs] making the pendulum medium-replay dataset (SAC until score %.0f)\n", elapsed(), cc.medium_target);
+    std::fflush(stdout);
+    const auto sets = data::make_datasets(env, {"medium-replay"}, cc, [&](const data::CollectEvent& e) {
+      (void)e;
+    });
+    const data::Dataset& ds = sets.front();
+    const auto eps = data::episodes(ds);
+    std::printf("[%6.1fs] dataset: %lld transitions, %zu episodes, behaviour score %.1f\n", elapsed(),
+                static_cast<long long>(ds.size()), eps.size(), ds.metadata.behavior_score);
+
+    // 2. SDV and SDV-n on every seed, `jobs` runs at a time.
+    std::vector<std::pair<algo::Variant, std::uint64_t>> todo;
+    for (auto v : {algo::Variant::Sdv, algo::Variant::SdvN})
+      for (int s = 0; s < seeds; ++s) todo.emplace_back(v, static_cast<std::uint64_t>(s));
+    std::vector<RunResult> results(todo.size());
+    std::mutex print_mutex;
+    std::size_t next = 0;
+    auto worker = [&] {
+#if defined(_OPENMP)
+      omp_set_num_threads(1);
+#endif
+      for (;;) {
+        std::size_t i;
+        {
+          std::lock_guard<std::mutex> lock(print_mutex);
+          if (next >= todo.size()) return;
+          i = next++;
+        }
+        const auto [variant, seed] = todo[i];
+        algo::SdvConfig cfg = algo::make_config(env.obs_dim(), env.act_dim(), "pendulum-medium-replay");
+        cfg.apply_variant(variant);
+        cfg.seed = seed;
+        if (cli.has("model-steps")) cfg.model_steps = cli.integer("model-steps", 0);
+        if (cli.has("epochs")) cfg.epochs = cli.integer("epochs", 1);
+        algo::SdvPipeline<envs::Pendulum, envs::NeverTerminates> run(cfg, ds, env, envs::Pendulum::termination());
+        run.train_models();
+        run.train_policy([&](const algo::PolicyLogRow& row) {
+          if (!row.evaluated) return;
+          std::lock_guard<std::mutex> lock(print_mutex);
+          std::printf("[%6.1fs] %-5s seed %llu  epoch %3lld/%lld  return %8.1f  score %6.1f  penalty %.3f\n", elapsed(),
+                      algo::to_string(variant), static_cast<unsigned long long>(seed),
+                      static_cast<long long>(row.epoch), static_cast<long long>(cfg.epochs), row.eval.mean,
+                      row.eval.normalized_mean, row.rollout.mean_penalty);
+          std::fflush(stdout);
+        });
+        results[i] = {variant, seed, run.report()};
+      }
+    };
+    std::vector<std::thread> pool;
+    for (int j = 0; j < std::min<int>(jobs, static_cast<int>(todo.size())); ++j) pool.emplace_back(worker);
+    for (auto& t : pool) t.join();
+
+    // 3. Table, curves, report.
+    const fs::path csv_path = out / "curves.csv", json_path = out / "report.json", png_path = out / "curves.png";
+    {
+      io::CsvLogger csv(csv_path.string(), {"variant", "seed", "step", "return", "normalized_score"});
+      for (const auto& r : results)
+        for (std::size_t k = 0; k < r.report.eval_steps.size(); ++k)
+          csv.row({r.variant == algo::Variant::Sdv ? 0.0 : 3.0, static_cast<double>(r.seed),
+                   static_cast<double>(r.report.eval_steps[k]), r.report.eval_returns[k], r.report.eval_scores[k]});
+    }
+    std::printf("\n%-8s %-28s %s\n", "variant", "normalised score (mean ± std)", "per seed");
+    std::vector<std::pair<std::string, std::string>> variants_json;
+    for (auto v : {algo::Variant::Sdv, algo::Variant::SdvN}) {
+      std::vector<double> finals;
+      std::string per;
+      for (const auto& r : results)
+        if (r.variant == v) {
+          finals.push_back(r.report.final_score);
+          char b[32];
+          std::snprintf(b, sizeof b, "%s%.1f", per.empty() ? "" : ", ", r.report.final_score);
+          per += b;
+        }
+      std::printf("%-8s %8.1f ± %-18.1f %s\n", algo::to_string(v), mean_of(finals), std_of(finals), per.c_str());
+      variants_json.emplace_back(algo::to_string(v),
+                                 io::Json::object({{"per_seed", io::Json::array(finals)},
+                                                   {"mean", io::Json::num(mean_of(finals))},
+                                                   {"std", io::Json::num(std_of(finals))}}, 4));
+    }
+    std::ofstream(json_path) << io::Json::object(
+        {{"task", io::Json::str("pendulum-medium-replay")},
+         {"dataset", io::Json::object({{"transitions", io::Json::num(static_cast<double>(ds.size()))},
+                                       {"episodes", io::Json::num(static_cast<double>(eps.size()))},
+                                       {"behavior_score", io::Json::num(ds.metadata.behavior_score)}}, 2)},
+         {"seeds", io::Json::num(seeds)},
+         {"variants", io::Json::object(variants_json, 2)},
+         {"wall_seconds", io::Json::num(elapsed())}}) << "\n";
+    const std::string plot = find_plot_script(argv[0]);
+    bool plotted = false;
+    if (!plot.empty()) {
+      // The first python3 that has matplotlib (Debian's python3-matplotlib lives in /usr/bin).
+      for (const char* py : {"python3", "/usr/bin/python3"}) {
+        const std::string cmd = std::string(py) + " '" + plot + "' '" + csv_path.string() + "' '" + png_path.string() + "' > /dev/null 2>&1";
+        if ((plotted = std::system(cmd.c_str()) == 0)) break;
+      }
+    }
+    std::printf("\ncurves:  %s\n", csv_path.c_str());
+    if (plotted) std::printf("plot:    %s\n", png_path.c_str());
+    else std::printf("plot:    not made (needs python3 with matplotlib: apt-get install python3-matplotlib)\n");
+    std::printf("report:  %s\n", json_path.c_str());
+    std::printf("total time %.1fs\n", elapsed());
+    return 0;
+  });
+}

@@ -1,0 +1,320 @@
+// The full SDV command line: a dataset (D4RL HDF5 file, or one generated here), an environment
+// to evaluate in, a per-task preset, every hyperparameter overridable, a variant and seeds.
+// Writes, per seed: the resolved config, CSV logs of both phases, report.json (final and best
+// normalised scores, wall time per phase), the models (models.bin) and the policy (policy.bin).
+#include <sdv/algo/sdv.hpp>
+#include <sdv/data/collect.hpp>
+#include <sdv/data/d4rl_hdf5.hpp>
+#include <sdv/envs/builtin.hpp>
+#include <sdv/io/cli.hpp>
+#include <sdv/io/csv_logger.hpp>
+#include <sdv/io/json.hpp>
+#include <sdv/nn/parameter_file.hpp>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+
+#if defined(_OPENMP)
+#include <omp.h>
+#endif
+
+using namespace sdv;
+namespace fs = std::filesystem;
+
+namespace {
+
+void declare(io::Cli& cli) {
+  cli.option("env", "pendulum", "environment to evaluate in: " + envs::builtin_environment_names())
+      .option("dataset", "", "D4RL-layout HDF5 file (default: generate one, see --generate)")
+      .option("generate", "medium-replay", "kind of dataset to generate when no --dataset is given")
+      .option("preset", "", "per-task settings (f, lambda, k, budget): " + algo::preset_names() +
+                                " (default: <env>-<kind>)")
+      .option("variant", "sdv", "sdv | sdv-b (alpha=0) | sdv-p (lambda=0) | sdv-n (both 0)")
+      .option("seeds", "0", "comma-separated seeds, e.g. 0,1,2")
+      .option("out", "sdv_run", "output directory (one sub-directory per seed)")
+      .option("threads", "1", "threads for batched maths")
+      // phase 1
+      .option("model-steps", "", "phase-1 gradient steps (spec: 500000)")
+      .option("batch-size", "", "minibatch size, both phases (256)")
+      .option("alpha", "", "advantage weighting factor (10; 0 = plain MLE)")
+      .option("w-max", "", "weight clip (100)")
+      .option("model-lr", "", "transition/guidance learning rate (1e-4)")
+      .option("value-lr", "", "V/Q learning rate (1e-4)")
+      .option("expectile", "", "expectile tau (0.7)")
+      .option("gamma", "", "discount, values and SAC (0.99)")
+      .option("beta", "", "Q target Polyak coefficient (0.005)")
+      .option("value-width", "", "V/Q width (256)")
+      .option("value-depth", "", "V/Q hidden layers (3)")
+      .option("v-loss-on-min", "", "1: expectile loss on min(V1,V2) only, as the authors' code (0)")
+      .option("t-width", "", "transition model width (256)")
+      .option("t-depth", "", "transition model hidden layers (3)")
+      .option("g-width", "", "guidance model width (256)")
+      .option("g-depth", "", "guidance model hidden layers (2)")
+      .option("variance", "", "independent (learned log-std vector) | dependent (MBPO soft bounds)")
+      .option("predict-delta", "", "1: models predict s' - s (0)")
+      .option("normalize", "", "1: standardise states (1)")
+      .option("reward-scaling", "", "none | iql | maxabs (preset)")
+      .option("holdout", "", "fraction of data held out for model NLL/MSE reports (0)")
+      .option("log-every", "", "phase-1 steps between log rows (1000)")
+      // phase 2
+      .option("epochs", "", "phase-2 epochs (1000)")
+      .option("steps-per-epoch", "", "SAC steps per epoch (1000)")
+      .option("rollout-batch", "", "start states per rollout (50000)")
+      .option("k", "", "rollout length (preset)")
+      .option("f", "", "fraction of real data in each SAC minibatch (preset)")
+      .option("lambda", "", "double-validation penalty coefficient (preset)")
+      .option("penalty-on-mean", "", "1: penalise T's mean next state instead of its sample (0)")
+      .option("penalty-norm", "", "l2 | l1 (l2)")
+      .option("model-buffer", "", "model replay buffer capacity (1000000)")
+      .option("sac-lr", "", "SAC learning rate, actor, critics and alpha (3e-4)")
+      .option("sac-width", "", "SAC actor and critic width (256)")
+      .option("tau", "", "SAC target Polyak coefficient (0.005)")
+      .option("eval-every", "", "epochs between evaluations (1)")
+      .option("eval-episodes", "", "evaluation episodes (10)");
+}
+
+algo::SdvConfig resolve(const io::Cli& cli, Index obs_dim, Index act_dim, const std::string& preset) {
+  algo::SdvConfig c = algo::make_config(obs_dim, act_dim, preset);
+  auto set_i = [&](const char* name, auto& field, std::int64_t lo, std::int64_t hi = INT64_MAX) {
+    if (cli.has(name)) field = static_cast<std::remove_reference_t<decltype(field)>>(cli.integer(name, lo, hi));
+  };
+  auto set_d = [&](const char* name, double& field, double lo, double hi) {
+    if (cli.has(name)) field = cli.num(name, lo, hi);
+  };
+  auto set_b = [&](const char* name, bool& field) {
+    if (cli.has(name)) field = cli.integer(name, 0, 1) != 0;
+  };
+  set_i("model-steps", c.model_steps, 0);
+  set_i("batch-size", c.batch_size, 1, 1 << 20);
+  set_d("alpha", c.alpha, -1e6, 1e6);
+  set_d("w-max", c.w_max, 1e-12, 1e30);
+  set_d("model-lr", c.model_lr, 1e-12, 1);
+  set_d("value-lr", c.value.lr, 1e-12, 1);
+  set_d("expectile", c.value.expectile, 1e-6, 1 - 1e-6);
+  if (cli.has("gamma")) c.value.gamma = c.sac.gamma = cli.num("gamma", 0, 1);
+  set_d("beta", c.value.beta, 0, 1);
+  set_i("value-width", c.value.width, 1, 1 << 16);
+  set_i("value-depth", c.value.depth, 1, 64);
+  set_b("v-loss-on-min", c.value.v_loss_on_min);
+  set_i("t-width", c.models.transition_width, 1, 1 << 16);
+  set_i("t-depth", c.models.transition_depth, 1, 64);
+  set_i("g-width", c.models.guidance_width, 1, 1 << 16);
+  set_i("g-depth", c.models.guidance_depth, 1, 64);
+  if (cli.has("variance")) {
+    const auto v = cli.str("variance");
+    if (v == "independent") c.models.variance = models::VarianceMode::StateIndependent;
+    else if (v == "dependent") c.models.variance = models::VarianceMode::StateDependent;
+    else throw InvalidArgument("unknown --variance '" + v + "'", "sdv_train", "independent or dependent", v);
+  }
+  set_b("predict-delta", c.models.predict_delta);
+  set_b("normalize", c.normalize_states);
+  if (cli.has("reward-scaling")) {
+    const auto v = cli.str("reward-scaling");
+    if (v == "none") c.reward_scaling = algo::RewardScaling::None;
+    else if (v == "iql") c.reward_scaling = algo::RewardScaling::Iql;
+    else if (v == "maxabs") c.reward_scaling = algo::RewardScaling::MaxAbs;
+    else throw InvalidArgument("unknown --reward-scaling '" + v + "'", "sdv_train", "none, iql or maxabs", v);
+  }
+  set_d("holdout", c.holdout_fraction, 0, 0.99);
+  set_i("log-every", c.log_every, 1);
+  set_i("epochs", c.epochs, 1);
+  set_i("steps-per-epoch", c.steps_per_epoch, 1);
+  set_i("rollout-batch", c.rollout.num_starts, 1, 100000000);
+  set_i("k", c.rollout.horizon, 1, 10000);
+  set_d("f", c.real_fraction, 0, 1);
+  set_d("lambda", c.shaping.lambda, 0, 1e6);
+  set_b("penalty-on-mean", c.shaping.use_mean_next_state);
+  if (cli.has("penalty-norm")) c.shaping.norm = algo::penalty_norm_from_string(cli.str("penalty-norm"));
+  set_i("model-buffer", c.model_buffer_capacity, 1, 1000000000);
+  if (cli.has("sac-lr")) c.sac.actor_lr = c.sac.critic_lr = c.sac.alpha_lr = cli.num("sac-lr", 1e-12, 1);
+  if (cli.has("sac-width")) c.sac.actor_width = c.sac.critic_width = cli.integer("sac-width", 1, 1 << 16);
+  set_d("tau", c.sac.tau, 0, 1);
+  set_i("eval-every", c.eval_every, 1, 1 << 30);
+  set_i("eval-episodes", c.eval_episodes, 1, 1 << 20);
+  // The variant is applied last: it overrides alpha and lambda exactly as the paper's ablation.
+  c.apply_variant(algo::variant_from_string(cli.str("variant")));
+  c.validate();
+  return c;
+}
+
+std::vector<std::uint64_t> parse_seeds(const std::string& s) {
+  std::vector<std::uint64_t> out;
+  std::size_t pos = 0;
+  while (pos <= s.size()) {
+    const auto comma = s.find(',', pos);
+    const std::string item = s.substr(pos, comma == std::string::npos ? std::string::npos : comma - pos);
+    std::size_t used = 0;
+    unsigned long long v = 0;
+    try {
+      v = std::stoull(item, &used);
+    } catch (...) {
+      used = 0;
+    }
+    if (item.empty() || used != item.size())
+      throw InvalidArgument("--seeds must be comma-separated non-negative integers", "sdv_train", "e.g. 0,1,2", s);
+    out.push_back(v);
+    if (comma == std::string::npos) break;
+    pos = comma + 1;
+  }
+  return out;
+}
+
+std::string config_json(const algo::SdvConfig& c, const std::string& preset, const std::string& dataset) {
+  using io::Json;
+  return Json::object({{"preset", Json::str(preset)}, {"dataset", Json::str(dataset)},
+                       {"variant", Json::str(algo::to_string(c.variant))}, {"seed", Json::num(static_cast<double>(c.seed))},
+                       {"model_steps", Json::num(static_cast<double>(c.model_steps))}, {"batch_size", Json::num(static_cast<double>(c.batch_size))},
+                       {"alpha", Json::num(c.alpha)}, {"w_max", Json::num(c.w_max)}, {"model_lr", Json::num(c.model_lr)},
+                       {"value_lr", Json::num(c.value.lr)}, {"expectile", Json::num(c.value.expectile)},
+                       {"gamma", Json::num(c.value.gamma)}, {"beta", Json::num(c.value.beta)},
+                       {"value_width", Json::num(static_cast<double>(c.value.width))}, {"value_depth", Json::num(c.value.depth)},
+                       {"v_loss_on_min", c.value.v_loss_on_min ? "true" : "false"},
+                       {"t_width", Json::num(static_cast<double>(c.models.transition_width))}, {"t_depth", Json::num(c.models.transition_depth)},
+                       {"g_width", Json::num(static_cast<double>(c.models.guidance_width))}, {"g_depth", Json::num(c.models.guidance_depth)},
+                       {"variance", Json::str(c.models.variance == models::VarianceMode::StateIndependent ? "independent" : "dependent")},
+                       {"predict_delta", c.models.predict_delta ? "true" : "false"},
+                       {"normalize_states", c.normalize_states ? "true" : "false"},
+                       {"reward_scaling", Json::str(c.reward_scaling == algo::RewardScaling::Iql ? "iql" : c.reward_scaling == algo::RewardScaling::MaxAbs ? "maxabs" : "none")},
+                       {"holdout", Json::num(c.holdout_fraction)},
+                       {"epochs", Json::num(static_cast<double>(c.epochs))}, {"steps_per_epoch", Json::num(static_cast<double>(c.steps_per_epoch))},
+                       {"rollout_batch", Json::num(static_cast<double>(c.rollout.num_starts))}, {"k", Json::num(c.rollout.horizon)},
+                       {"f", Json::num(c.real_fraction)}, {"lambda", Json::num(c.shaping.lambda)},
+                       {"penalty_on_mean", c.shaping.use_mean_next_state ? "true" : "false"},
+                       {"penalty_norm", Json::str(c.shaping.norm == algo::PenaltyNorm::L2 ? "l2" : "l1")},
+                       {"model_buffer", Json::num(static_cast<double>(c.model_buffer_capacity))},
+                       {"sac_actor_lr", Json::num(c.sac.actor_lr)}, {"sac_width", Json::num(static_cast<double>(c.sac.actor_width))},
+                       {"tau", Json::num(c.sac.tau)}, {"eval_every", Json::num(c.eval_every)},
+                       {"eval_episodes", Json::num(c.eval_episodes)}}) + "\n";
+}
+
+template <envs::Environment Env, class Term>
+int train(const io::Cli& cli, Env env, Term term) {
+  const auto t0 = std::chrono::steady_clock::now();
+  auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
+  // Everything that can be wrong with the input is checked before any training starts.
+  const auto seeds = parse_seeds(cli.str("seeds"));
+  const std::string kind = cli.str("generate");
+  const std::string preset = cli.str("preset").empty() ? env.name() + "-" + kind : cli.str("preset");
+  algo::SdvConfig base = resolve(cli, env.obs_dim(), env.act_dim(), preset);
+  const fs::path out = cli.str("out");
+  data::Dataset ds;
+  std::string source;
+  if (!cli.str("dataset").empty()) {
+    source = cli.str("dataset");
+#if defined(SDV_WITH_HDF5)
+    ds = data::load_d4rl_hdf5(source);
+#else
+    throw InvalidArgument("this build has no HDF5 support", "sdv_train", "a build with libhdf5-dev", source);
+#endif
+  } else {
+    source = "generated " + env.name() + "-" + kind;
+    data::CollectConfig cc;
+    if (env.name() == "pendulum") {
+      cc.medium_target = 50.0;
+      cc.max_train_steps = 20000;
+    }
+    std::printf("[%7.1fs] generating %s\n", elapsed(), source.c_str());
+    std::fflush(stdout);
+    ds = data::make_datasets(env, {kind}, cc).front();
+  }
+  data::validate(ds, source);
+  if (ds.obs_dim() != env.obs_dim() || ds.act_dim() != env.act_dim())
+    throw InvalidArgument("dataset and environment dimensions disagree", source,
+                          "obs " + to_text(env.obs_dim()) + ", act " + to_text(env.act_dim()) + " (" + env.name() + ")",
+                          "obs " + to_text(ds.obs_dim()) + ", act " + to_text(ds.act_dim()));
+  std::printf("[%7.1fs] dataset %s: %lld transitions, %zu episodes\n", elapsed(), source.c_str(),
+              static_cast<long long>(ds.size()), data::episodes(ds).size());
+  fs::create_directories(out);
+  std::vector<std::string> seed_reports;
+  for (std::uint64_t seed : seeds) {
+    algo::SdvConfig cfg = base;
+    cfg.seed = seed;
+    const fs::path dir = out / ("seed" + std::to_string(seed));
+    fs::create_directories(dir);
+    std::ofstream(dir / "config.json") << config_json(cfg, preset, source);
+    algo::SdvPipeline<Env, Term> run(cfg, ds, env, term);
+    const double total_work = static_cast<double>(cfg.model_steps) * (run.uses_values() ? 3.0 : 1.0) +
+                              static_cast<double>(cfg.epochs * cfg.steps_per_epoch);  // rough cost units
+    const auto seed_t0 = std::chrono::steady_clock::now();
+    auto eta = [&](double done_units) {
+      const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - seed_t0).count();
+      return done_units > 0 ? el / done_units * (total_work - done_units) : 0.0;
+    };
+    {
+      io::CsvLogger log((dir / "models.csv").string(),
+                        {"step", "v_loss", "q_loss", "v_mean", "q_mean", "t_loss", "t_mean_weight", "g_loss",
+                         "g_mean_weight", "holdout_t_nll", "holdout_t_mse", "holdout_g_nll", "holdout_g_mse"});
+      run.train_models([&](const algo::ModelLogRow& r) {
+        log.row({static_cast<double>(r.step), r.value.v_loss, r.value.q_loss, r.value.v_mean, r.value.q_mean,
+                 r.transition.loss, r.transition.mean_weight, r.guidance.loss, r.guidance.mean_weight,
+                 r.holdout_t_nll, r.holdout_t_mse, r.holdout_g_nll, r.holdout_g_mse});
+        const double done = static_cast<double>(r.step) * (run.uses_values() ? 3.0 : 1.0);
+        std::printf("[%7.1fs] seed %llu models %7lld/%lld  T %8.4f  g %8.4f  V %8.4f  Q %8.4f  w %6.2f  eta %.0fs\n",
+                    elapsed(), static_cast<unsigned long long>(seed), static_cast<long long>(r.step),
+                    static_cast<long long>(cfg.model_steps), r.transition.loss, r.guidance.loss, r.value.v_loss,
+                    r.value.q_loss, r.transition.mean_weight, eta(done));
+        std::fflush(stdout);
+      });
+    }
+    nn::save_parameters((dir / "models.bin").string(), run.models(), "sdv_models");
+    {
+      io::CsvLogger log((dir / "policy.csv").string(),
+                        {"epoch", "step", "return", "return_std", "normalized_score", "critic_loss", "actor_loss",
+                         "alpha", "entropy", "q_mean", "rollout_transitions", "rollout_terminated", "rollout_reward",
+                         "rollout_penalty"});
+      run.train_policy([&](const algo::PolicyLogRow& r) {
+        log.row({static_cast<double>(r.epoch), static_cast<double>(r.step), r.evaluated ? r.eval.mean : NAN,
+                 r.evaluated ? r.eval.stddev : NAN, r.evaluated ? r.eval.normalized_mean : NAN, r.sac.critic_loss,
+                 r.sac.actor_loss, r.sac.alpha, r.sac.entropy, r.sac.q_mean, static_cast<double>(r.rollout.transitions),
+                 static_cast<double>(r.rollout.terminated), r.rollout.mean_reward, r.rollout.mean_penalty});
+        if (!r.evaluated) return;
+        const double done = static_cast<double>(cfg.model_steps) * (run.uses_values() ? 3.0 : 1.0) +
+                            static_cast<double>(r.step);
+        std::printf("[%7.1fs] seed %llu epoch %5lld/%lld  return %9.2f  score %7.2f  critic %8.4f  penalty %.3f  eta %.0fs\n",
+                    elapsed(), static_cast<unsigned long long>(seed), static_cast<long long>(r.epoch),
+                    static_cast<long long>(cfg.epochs), r.eval.mean, r.eval.normalized_mean, r.sac.critic_loss,
+                    r.rollout.mean_penalty, eta(done));
+        std::fflush(stdout);
+      });
+    }
+    nn::save_parameters((dir / "policy.bin").string(), run.sac().actor(), "tanh_gaussian_actor");
+    const auto& rep = run.report();
+    using io::Json;
+    const std::string report = Json::object({{"variant", Json::str(algo::to_string(cfg.variant))},
+                                             {"seed", Json::num(static_cast<double>(seed))},
+                                             {"final_score", Json::num(rep.final_score)},
+                                             {"best_score", Json::num(rep.best_score)},
+                                             {"final_return", Json::num(rep.final_return)},
+                                             {"phase1_seconds", Json::num(rep.phase1_seconds)},
+                                             {"phase2_seconds", Json::num(rep.phase2_seconds)},
+                                             {"eval_steps", Json::array(std::vector<double>(rep.eval_steps.begin(), rep.eval_steps.end()))},
+                                             {"eval_scores", Json::array(rep.eval_scores)}});
+    std::ofstream(dir / "report.json") << report << "\n";
+    seed_reports.push_back(report);
+    std::printf("[%7.1fs] seed %llu done: final score %.2f, best %.2f -> %s\n", elapsed(),
+                static_cast<unsigned long long>(seed), rep.final_score, rep.best_score, dir.c_str());
+  }
+  std::ofstream(out / "report.json") << io::Json::object({{"preset", io::Json::str(preset)},
+                                                          {"dataset", io::Json::str(source)},
+                                                          {"runs", io::Json::list(seed_reports)}}) << "\n";
+  std::printf("report: %s\n", (out / "report.json").c_str());
+  return 0;
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  return io::run_main("sdv_train", [&] {
+    io::Cli cli("sdv_train", "Train SDV (or an ablation variant) on an offline dataset and evaluate it.");
+    declare(cli);
+    if (!cli.parse(argc, argv)) return 0;
+    const int threads = static_cast<int>(cli.integer("threads", 1, 256));
+#if defined(_OPENMP)
+    omp_set_num_threads(threads);
+#else
+    (void)threads;
+#endif
+    return envs::with_builtin_environment(cli.str("env"), [&](auto env, auto term) { return train(cli, env, term); });
+  });
+}
