@@ -19,3 +19,7 @@ target_link_libraries(sdv_quickstart PRIVATE Threads::Threads)
 
 add_executable(sdv_train sdv_train.cpp)
 target_link_libraries(sdv_train PRIVATE sdv_project_options)
+
+# The paper's toy tasks (appendix B): SDV and SDV-n side by side, seconds per run.
+add_executable(sdv_toy sdv_toy.cpp)
+target_link_libraries(sdv_toy PRIVATE sdv_project_options)

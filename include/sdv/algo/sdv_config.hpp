@@ -150,6 +150,20 @@ inline SdvConfig make_config(Index obs_dim, Index act_dim, const std::string& pr
       c.rollout.num_starts = 5000;
       c.model_buffer_capacity = 200000;
     }
+    if (preset.rfind("toy", 0) == 0) {
+      // One-step tasks with a 1-D state: seconds, not hours. The state is constant (std 0), so
+      // normalising would divide by the 1e-3 floor and blow next states up a thousandfold.
+      c.normalize_states = false;
+      c.models.transition_width = c.models.guidance_width = 64;
+      c.value.width = c.sac.actor_width = c.sac.critic_width = 64;
+      c.model_steps = 3000;
+      c.model_lr = 1e-3;
+      c.value.lr = 1e-3;
+      c.epochs = 5;
+      c.rollout.num_starts = 2000;
+      c.model_buffer_capacity = 20000;
+      c.eval_episodes = 20;
+    }
   }
   return c;
 }
