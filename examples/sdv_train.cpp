@@ -7,11 +7,14 @@
 #include <sdv/data/d4rl_hdf5.hpp>
 #include <sdv/envs/builtin.hpp>
 #include <sdv/io/cli.hpp>
+#include <sdv/io/checkpoint.hpp>
 #include <sdv/io/csv_logger.hpp>
 #include <sdv/io/json.hpp>
 #include <sdv/nn/parameter_file.hpp>
 
+#include <atomic>
 #include <chrono>
+#include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -25,6 +28,13 @@ namespace fs = std::filesystem;
 
 namespace {
 
+// Set by SIGINT/SIGTERM; training polls it, saves a checkpoint and exits cleanly.
+std::atomic<bool> g_stop_requested{false};
+extern "C" void request_stop(int) { g_stop_requested = true; }
+
+/// Exit code of a run interrupted by a signal (after its checkpoint was written).
+constexpr int kInterrupted = 130;
+
 void declare(io::Cli& cli) {
   cli.option("env", "pendulum", "environment to evaluate in: " + envs::builtin_environment_names())
       .option("dataset", "", "D4RL-layout HDF5 file (default: generate one, see --generate)")
@@ -35,6 +45,8 @@ void declare(io::Cli& cli) {
       .option("seeds", "0", "comma-separated seeds, e.g. 0,1,2")
       .option("out", "sdv_run", "output directory (one sub-directory per seed)")
       .option("threads", "1", "threads for batched maths")
+      .option("checkpoint-every", "10000", "gradient steps between checkpoints (each phase also saves at its end)")
+      .option("resume", "", "continue the run in this output directory (other flags come from its args.txt)")
       // phase 1
       .option("model-steps", "", "phase-1 gradient steps (spec: 500000)")
       .option("batch-size", "", "minibatch size, both phases (256)")
@@ -190,7 +202,7 @@ std::string config_json(const algo::SdvConfig& c, const std::string& preset, con
 }
 
 template <envs::Environment Env, class Term>
-int train(const io::Cli& cli, Env env, Term term) {
+int train(const io::Cli& cli, Env env, Term term, bool resuming, const std::vector<std::string>& args) {
   const auto t0 = std::chrono::steady_clock::now();
   auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
   // Everything that can be wrong with the input is checked before any training starts.
@@ -226,15 +238,47 @@ int train(const io::Cli& cli, Env env, Term term) {
                           "obs " + to_text(ds.obs_dim()) + ", act " + to_text(ds.act_dim()));
   std::printf("[%7.1fs] dataset %s: %lld transitions, %zu episodes\n", elapsed(), source.c_str(),
               static_cast<long long>(ds.size()), data::episodes(ds).size());
+  const auto ckpt_every = cli.integer("checkpoint-every", 1);
   fs::create_directories(out);
+  if (!resuming) {
+    std::ofstream a(out / "args.txt");
+    for (const auto& x : args) a << x << '\n';
+  }
   std::vector<std::string> seed_reports;
   for (std::uint64_t seed : seeds) {
     algo::SdvConfig cfg = base;
     cfg.seed = seed;
     const fs::path dir = out / ("seed" + std::to_string(seed));
+    if (resuming && fs::exists(dir / "report.json")) {
+      std::ifstream in(dir / "report.json");
+      seed_reports.emplace_back((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+      while (!seed_reports.back().empty() && seed_reports.back().back() == '\n') seed_reports.back().pop_back();
+      std::printf("[%7.1fs] seed %llu already finished\n", elapsed(), static_cast<unsigned long long>(seed));
+      continue;
+    }
     fs::create_directories(dir);
     std::ofstream(dir / "config.json") << config_json(cfg, preset, source);
     algo::SdvPipeline<Env, Term> run(cfg, ds, env, term);
+    const std::string ckpt = (dir / "checkpoint.bin").string();
+    std::string last_good = "none";
+    run.set_checkpointing(ckpt_every, [&] {
+      io::save_checkpoint(ckpt, run);
+      last_good = ckpt;
+    }, [] { return g_stop_requested.load(); });
+    bool resumed = false;
+    if (resuming && (fs::exists(ckpt) || fs::exists(ckpt + ".prev"))) {
+      last_good = io::load_checkpoint_or_previous(ckpt, run);
+      resumed = true;
+      std::printf("[%7.1fs] seed %llu resumed from %s (model step %lld, epoch %lld)\n", elapsed(),
+                  static_cast<unsigned long long>(seed), last_good.c_str(), static_cast<long long>(run.model_steps_done()),
+                  static_cast<long long>(run.epochs_done()));
+    }
+    auto interrupted = [&] {
+      std::printf("[%7.1fs] interrupted: checkpoint %s; continue with: sdv_train --resume %s\n", elapsed(),
+                  ckpt.c_str(), out.c_str());
+      return kInterrupted;
+    };
+    try {
     const double total_work = static_cast<double>(cfg.model_steps) * (run.uses_values() ? 3.0 : 1.0) +
                               static_cast<double>(cfg.epochs * cfg.steps_per_epoch);  // rough cost units
     const auto seed_t0 = std::chrono::steady_clock::now();
@@ -243,9 +287,11 @@ int train(const io::Cli& cli, Env env, Term term) {
       return done_units > 0 ? el / done_units * (total_work - done_units) : 0.0;
     };
     {
-      io::CsvLogger log((dir / "models.csv").string(),
-                        {"step", "v_loss", "q_loss", "v_mean", "q_mean", "t_loss", "t_mean_weight", "g_loss",
-                         "g_mean_weight", "holdout_t_nll", "holdout_t_mse", "holdout_g_nll", "holdout_g_mse"});
+      const std::vector<std::string> cols = {"step", "v_loss", "q_loss", "v_mean", "q_mean", "t_loss", "t_mean_weight", "g_loss",
+                         "g_mean_weight", "holdout_t_nll", "holdout_t_mse", "holdout_g_nll", "holdout_g_mse"};
+      const std::string path = (dir / "models.csv").string();
+      auto log = resumed ? io::CsvLogger::resume(path, cols, static_cast<double>(run.model_steps_done()))
+                         : io::CsvLogger(path, cols);
       run.train_models([&](const algo::ModelLogRow& r) {
         log.row({static_cast<double>(r.step), r.value.v_loss, r.value.q_loss, r.value.v_mean, r.value.q_mean,
                  r.transition.loss, r.transition.mean_weight, r.guidance.loss, r.guidance.mean_weight,
@@ -258,12 +304,15 @@ int train(const io::Cli& cli, Env env, Term term) {
         std::fflush(stdout);
       });
     }
+    if (run.stopped()) return interrupted();
     nn::save_parameters((dir / "models.bin").string(), run.models(), "sdv_models");
     {
-      io::CsvLogger log((dir / "policy.csv").string(),
-                        {"epoch", "step", "return", "return_std", "normalized_score", "critic_loss", "actor_loss",
+      const std::vector<std::string> cols = {"epoch", "step", "return", "return_std", "normalized_score", "critic_loss", "actor_loss",
                          "alpha", "entropy", "q_mean", "rollout_transitions", "rollout_terminated", "rollout_reward",
-                         "rollout_penalty"});
+                         "rollout_penalty"};
+      const std::string path = (dir / "policy.csv").string();
+      auto log = resumed ? io::CsvLogger::resume(path, cols, static_cast<double>(run.epochs_done()))
+                         : io::CsvLogger(path, cols);
       run.train_policy([&](const algo::PolicyLogRow& r) {
         log.row({static_cast<double>(r.epoch), static_cast<double>(r.step), r.evaluated ? r.eval.mean : NAN,
                  r.evaluated ? r.eval.stddev : NAN, r.evaluated ? r.eval.normalized_mean : NAN, r.sac.critic_loss,
@@ -278,6 +327,10 @@ int train(const io::Cli& cli, Env env, Term term) {
                     r.rollout.mean_penalty, eta(done));
         std::fflush(stdout);
       });
+    }
+    if (run.stopped()) return interrupted();
+    } catch (const DivergenceError& e) {
+      throw DivergenceError(e.problem() + "; last good checkpoint: " + last_good, e.where(), e.expected(), e.got());
     }
     nn::save_parameters((dir / "policy.bin").string(), run.sac().actor(), "tanh_gaussian_actor");
     const auto& rep = run.report();
@@ -309,12 +362,37 @@ int main(int argc, char** argv) {
     io::Cli cli("sdv_train", "Train SDV (or an ablation variant) on an offline dataset and evaluate it.");
     declare(cli);
     if (!cli.parse(argc, argv)) return 0;
+    std::vector<std::string> args(argv + 1, argv + argc);
+    bool resuming = false;
+    if (cli.has("resume")) {
+      // A resumed run takes its flags from the original command line (args.txt), so it cannot
+      // silently continue with different settings.
+      const fs::path dir = cli.str("resume");
+      const fs::path saved = dir / "args.txt";
+      if (!fs::exists(saved))
+        throw InvalidArgument("nothing to resume", saved.string(), "a directory written by sdv_train", "no args.txt");
+      if (args.size() != 2)
+        throw InvalidArgument("--resume takes no other flags", "sdv_train", "--resume DIR", "more arguments");
+      args.clear();
+      std::ifstream in(saved);
+      for (std::string line; std::getline(in, line);) args.push_back(line);
+      std::vector<char*> av{argv[0]};
+      for (auto& a : args) av.push_back(a.data());
+      cli = io::Cli("sdv_train", "");
+      declare(cli);
+      cli.parse(static_cast<int>(av.size()), av.data());
+      if (fs::path(cli.str("out")) != dir && fs::absolute(cli.str("out")) != fs::absolute(dir))
+        throw InvalidArgument("args.txt names another output directory", saved.string(), dir.string(), cli.str("out"));
+      resuming = true;
+    }
+    std::signal(SIGINT, request_stop);
+    std::signal(SIGTERM, request_stop);
     const int threads = static_cast<int>(cli.integer("threads", 1, 256));
 #if defined(_OPENMP)
     omp_set_num_threads(threads);
 #else
     (void)threads;
 #endif
-    return envs::with_builtin_environment(cli.str("env"), [&](auto env, auto term) { return train(cli, env, term); });
+    return envs::with_builtin_environment(cli.str("env"), [&](auto env, auto term) { return train(cli, env, term, resuming, args); });
   });
 }

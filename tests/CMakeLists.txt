@@ -52,3 +52,11 @@ add_test(NAME consumer_add_subdirectory
           -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer_subdir -DMODE=subdirectory
           -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer.cmake)
 set_tests_properties(consumer_find_package consumer_add_subdirectory PROPERTIES TIMEOUT 600)
+
+# Kill-and-resume: SIGKILL at random points, --resume, bitwise identical policy and scores.
+if(TARGET sdv_train AND TARGET sdv_make_dataset)
+  add_test(NAME kill_and_resume
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/resume/kill_resume.sh $<TARGET_FILE_DIR:sdv_train>
+            ${CMAKE_CURRENT_BINARY_DIR}/kill_resume)
+  set_tests_properties(kill_and_resume PROPERTIES TIMEOUT 300 ENVIRONMENT OMP_NUM_THREADS=1)
+endif()

@@ -15,7 +15,7 @@ namespace sdv::algo {
 struct RolloutConfig {
   Index num_starts = 50000;  // start states per rollout
   int horizon = 1;           // k
-  Index chunk = 10000;       // states processed together
+  Index chunk = 1024;        // states processed together: small enough that activations stay in cache
 
   void validate(const char* where) const {
     require(num_starts >= 1, "rollout batch must be positive", where, ">= 1", to_text(num_starts));

@@ -7,6 +7,7 @@
 // all derived from the seed, so that changing e.g. the evaluation budget does not reshuffle
 // training.
 #include <sdv/algo/learned_mdp.hpp>
+#include <sdv/algo/model_trainer.hpp>
 #include <sdv/algo/rollout.hpp>
 #include <sdv/algo/sdv_config.hpp>
 #include <sdv/algo/sdv_models.hpp>
@@ -27,13 +28,6 @@
 #include <vector>
 
 namespace sdv::algo {
-
-struct ModelLogRow {
-  std::int64_t step = 0;
-  value::ValueLosses value;
-  MleStepResult transition, guidance;
-  double holdout_t_nll = NAN, holdout_t_mse = NAN, holdout_g_nll = NAN, holdout_g_mse = NAN;
-};
 
 struct PolicyLogRow {
   std::int64_t epoch = 0, step = 0;
@@ -77,7 +71,7 @@ template <envs::Environment Env, class Termination, class S = float>
 class SdvPipeline {
  public:
   SdvPipeline(SdvConfig cfg, const data::Dataset& dataset, Env env, Termination term)
-      : cfg_(std::move(cfg)), dataset_(&dataset), env_(std::move(env)), term_(std::move(term)),
+      : cfg_(std::move(cfg)), env_(std::move(env)), term_(std::move(term)),
         rng_init_(cfg_.seed * 8 + 1), rng_model_(cfg_.seed * 8 + 2), rng_rollout_(cfg_.seed * 8 + 3),
         rng_sac_(cfg_.seed * 8 + 4), rng_eval_(cfg_.seed * 8 + 5) {
     cfg_.value.batch_size = cfg_.sac.batch_size = cfg_.batch_size;
@@ -99,11 +93,29 @@ class SdvPipeline {
     data::Normalizer<S> norm = cfg_.normalize_states ? data::Normalizer<S>::fit(dataset.observations)
                                                      : data::Normalizer<S>(dataset.obs_dim());
     models_ = SdvModels<S>(cfg_.models, std::move(norm), rng_init_);
-    WeightedMleConfig mle{cfg_.alpha, cfg_.w_max, cfg_.model_lr};
-    t_trainer_ = WeightedMleTrainer<S>(models_.transition, mle);
-    g_trainer_ = WeightedMleTrainer<S>(models_.guidance, mle);
-    if (uses_values()) values_.emplace(cfg_.value, rng_init_);
+    trainer_ = std::make_unique<ModelTrainer<S>>(cfg_, models_, rng_init_);
     sac_ = rl::Sac<S>(cfg_.sac, rng_init_);
+    // The pipeline keeps float copies only (raw states, scaled rewards): the caller may free the
+    // dataset once the pipeline exists. Holdout transitions, if any, are left out of training.
+    std::vector<std::uint8_t> holdout(static_cast<std::size_t>(dataset.size()), 0);
+    if (cfg_.holdout_fraction > 0) {
+      Rng split(cfg_.seed * 8 + 6);
+      for (auto& h : holdout) h = split.uniform() < cfg_.holdout_fraction ? 1 : 0;
+    }
+    real_.emplace(to_buffer<S>(dataset, nullptr, reward_scale_, &holdout));
+    if (cfg_.holdout_fraction > 0) {
+      for (auto& h : holdout) h = 1 - h;
+      held_.emplace(to_buffer<S>(dataset, nullptr, reward_scale_, &holdout));
+    }
+    const Eigen::VectorXd scaled = dataset.rewards.unaryExpr([&](double r) { return reward_scale_.apply(r); });
+    r_min_ = scaled.minCoeff();
+    r_max_ = scaled.maxCoeff();
+    // Identifies the data (and the dimensions) a checkpoint was made from.
+    auto hash = [](const auto& m, std::uint64_t h) {
+      return fnv1a64(reinterpret_cast<const char*>(m.data()), sizeof(double) * static_cast<std::size_t>(m.size()), h);
+    };
+    fingerprint_ = hash(dataset.rewards, hash(dataset.actions, hash(dataset.observations, fnv1a64(nullptr, 0))));
+    fingerprint_ = fnv1a64(reinterpret_cast<const char*>(&cfg_.seed), sizeof cfg_.seed, fingerprint_);
   }
 
   // The trainers point at the models: a pipeline stays where it was built.
@@ -116,81 +128,68 @@ class SdvPipeline {
   const data::RewardScale& reward_scale() const { return reward_scale_; }
   const SdvReport& report() const { return report_; }
   /// Value functions are needed only to weight the model losses.
-  bool uses_values() const { return cfg_.alpha != 0.0; }
+  bool uses_values() const { return trainer_->uses_values(); }
+  ModelTrainer<S>& model_trainer() { return *trainer_; }
+  const data::ReplayBuffer<S>& real_buffer() const { return *real_; }
 
   /// Phase 1 (Algorithm 1, lines 2-8). `on_log` gets a row every log_every steps.
   void train_models(const std::function<void(const ModelLogRow&)>& on_log = {}) {
     const auto t0 = std::chrono::steady_clock::now();
-    const Index B = cfg_.batch_size, O = cfg_.models.obs_dim, A = cfg_.models.act_dim;
-    std::vector<std::uint8_t> holdout(static_cast<std::size_t>(dataset_->size()), 0);
-    if (cfg_.holdout_fraction > 0)
-      for (auto& h : holdout) h = rng_model_.uniform() < cfg_.holdout_fraction ? 1 : 0;
-    auto train = to_buffer<S>(*dataset_, &models_.state_norm, reward_scale_, &holdout);
-    std::optional<data::ReplayBuffer<S>> held;
-    if (cfg_.holdout_fraction > 0) {
-      for (auto& h : holdout) h = 1 - h;
-      held.emplace(to_buffer<S>(*dataset_, &models_.state_norm, reward_scale_, &holdout));
-    }
+    const double before = report_.phase1_seconds;  // time spent before a resume
     data::TransitionBatch<S> batch;
-    batch.resize(O, A, B);
-    typename models::GaussianMlp<S>::Workspace tws, gws;
-    models_.transition.prepare(tws, B);
-    models_.guidance.prepare(gws, B);
-    Matrix<S> t_target(O + 1, B), g_target(O, B);
-    Vector<S> adv_t(B), adv_g(B);
-    ModelLogRow row;
-    for (std::int64_t step = 1; step <= cfg_.model_steps; ++step) {
-      train.sample(rng_model_, batch);
-      if (values_) {
-        row.value = values_->update(batch);
-        values_->advantages(batch, adv_t, adv_g);
-      }
-      models_.targets(batch.obs, batch.next_obs, batch.reward, t_target, g_target);
-      tws.net.input.topRows(O) = batch.obs;
-      tws.net.input.bottomRows(A) = batch.act;
-      row.transition = t_trainer_.step(tws, t_target, values_ ? &adv_t : nullptr);
-      gws.net.input = batch.obs;
-      row.guidance = g_trainer_.step(gws, g_target, values_ ? &adv_g : nullptr);
-      if (!std::isfinite(row.transition.loss) || !std::isfinite(row.guidance.loss) ||
-          !std::isfinite(row.value.v_loss) || !std::isfinite(row.value.q_loss))
-        throw DivergenceError("non-finite loss in phase 1", "model training step " + to_text(step),
-                              "finite losses", "T " + to_text(row.transition.loss) + ", g " + to_text(row.guidance.loss) +
-                                                   ", V " + to_text(row.value.v_loss) + ", Q " + to_text(row.value.q_loss));
+    batch.resize(cfg_.models.obs_dim, cfg_.models.act_dim, cfg_.batch_size);
+    for (std::int64_t step = model_steps_done_ + 1; step <= cfg_.model_steps; ++step) {
+      // Normalising each minibatch costs less than a second, normalised copy of the data.
+      real_->sample(rng_model_, batch);
+      models_.state_norm.normalize(batch.obs);
+      models_.state_norm.normalize(batch.next_obs);
+      ModelLogRow row = trainer_->step(batch, step);
+      model_steps_done_ = step;
+      report_.phase1_seconds = before + seconds_since(t0);
       if (on_log && (step % cfg_.log_every == 0 || step == cfg_.model_steps)) {
-        row.step = step;
-        if (held) holdout_metrics(*held, row);
+        if (held_) holdout_metrics(*held_, row);
         on_log(row);
       }
+      if (checkpoint_due(step % ckpt_every_ == 0, step == cfg_.model_steps)) return;
     }
-    report_.phase1_seconds = seconds_since(t0);
   }
+
+  /// Checkpointing: `save` is called every `every` gradient steps (phase 1) or at the first epoch
+  /// end past each multiple of `every` (phase 2), and at the end of each phase. `stop` is polled
+  /// at the same points and after every step; when it returns true, training saves and returns.
+  void set_checkpointing(std::int64_t every, std::function<void()> save, std::function<bool()> stop = {}) {
+    require(every >= 1, "checkpoint period must be positive", "SdvPipeline", ">= 1", to_text(every));
+    ckpt_every_ = every;
+    ckpt_save_ = std::move(save);
+    ckpt_stop_ = std::move(stop);
+  }
+  bool stopped() const { return stopped_; }
+  bool phase1_done() const { return model_steps_done_ >= cfg_.model_steps; }
+  bool phase2_done() const { return epochs_done_ >= cfg_.epochs; }
 
   /// Phase 2 (Algorithm 1, lines 9-19). `on_epoch` gets a row after every epoch.
   void train_policy(const std::function<void(const PolicyLogRow&)>& on_epoch = {}) {
+    if (stopped_) return;
     const auto t0 = std::chrono::steady_clock::now();
-    auto real = to_buffer<S>(*dataset_, nullptr, reward_scale_);
-    ShapingConfig shaping = cfg_.shaping;
-    const Vector<S> scaled = dataset_->rewards.unaryExpr([&](double r) { return reward_scale_.apply(r); }).template cast<S>();
-    shaping.r_min = static_cast<double>(scaled.minCoeff());
-    shaping.r_max = static_cast<double>(scaled.maxCoeff());
-    LearnedMdp<S, Termination> mdp(models_, shaping, term_);
-    Rollout<S, Termination> rollout(cfg_.rollout, mdp);
-    data::ReplayBuffer<S> model_buffer(cfg_.models.obs_dim, cfg_.models.act_dim, cfg_.model_buffer_capacity);
+    const double before = report_.phase2_seconds;
+    ensure_phase2();
     data::MixedSampler<S> sampler(cfg_.real_fraction);
     data::TransitionBatch<S> batch;
     batch.resize(cfg_.models.obs_dim, cfg_.models.act_dim, cfg_.batch_size);
     PolicyLogRow row;
-    for (std::int64_t epoch = 1; epoch <= cfg_.epochs; ++epoch) {
+    for (std::int64_t epoch = epochs_done_ + 1; epoch <= cfg_.epochs; ++epoch) {
       row = PolicyLogRow{};
       row.epoch = epoch;
-      row.rollout = rollout.run(sac_.actor(), real, model_buffer, rng_rollout_);
+      row.rollout = rollout_->run(sac_.actor(), *real_, *model_buffer_, rng_rollout_);
       for (std::int64_t s = 0; s < cfg_.steps_per_epoch; ++s) {
-        sampler.sample(real, model_buffer, rng_sac_, batch);
+        sampler.sample(*real_, *model_buffer_, rng_sac_, batch);
         row.sac = sac_.update(batch, rng_sac_);
+        if (!std::isfinite(row.sac.critic_loss) || !std::isfinite(row.sac.actor_loss) || !std::isfinite(row.sac.alpha))
+          throw DivergenceError("non-finite SAC loss", "policy training, epoch " + to_text(epoch) + ", step " +
+                                to_text((epoch - 1) * cfg_.steps_per_epoch + s + 1), "finite losses",
+                                "critic " + to_text(row.sac.critic_loss) + ", actor " + to_text(row.sac.actor_loss) +
+                                    ", alpha " + to_text(row.sac.alpha));
       }
-      if (!std::isfinite(row.sac.critic_loss) || !std::isfinite(row.sac.actor_loss))
-        throw DivergenceError("non-finite SAC loss", "policy training epoch " + to_text(epoch), "finite losses",
-                              "critic " + to_text(row.sac.critic_loss) + ", actor " + to_text(row.sac.actor_loss));
       row.step = epoch * cfg_.steps_per_epoch;
       if (epoch % cfg_.eval_every == 0 || epoch == cfg_.epochs) {
         row.eval = evaluate_policy();
@@ -203,10 +202,97 @@ class SdvPipeline {
         report_.best_score = std::isnan(report_.best_score) ? row.eval.normalized_mean
                                                            : std::max(report_.best_score, row.eval.normalized_mean);
       }
+      epochs_done_ = epoch;
+      report_.phase2_seconds = before + seconds_since(t0);
       if (on_epoch) on_epoch(row);
+      const bool crossed = row.step / ckpt_every_ > (row.step - cfg_.steps_per_epoch) / ckpt_every_;
+      if (checkpoint_due(crossed, epoch == cfg_.epochs)) return;
     }
-    report_.phase2_seconds = seconds_since(t0);
   }
+
+  /// Everything a resumed run needs to continue bitwise identically: counters, RNG states,
+  /// networks, optimiser moments, the model buffer and the report so far. The dataset-derived
+  /// buffers are rebuilt from the dataset, which is checked against a fingerprint.
+  void write_checkpoint(BinaryWriter& w) const {
+    check_finite_state();
+    w.put<std::uint64_t>(fingerprint_);
+    w.put<std::int64_t>(model_steps_done_);
+    w.put<std::int64_t>(epochs_done_);
+    for (const Rng* r : {&rng_init_, &rng_model_, &rng_rollout_, &rng_sac_, &rng_eval_}) {
+      const auto st = r->state();
+      for (auto x : st.s) w.put<std::uint64_t>(x);
+      w.put<std::uint8_t>(st.has_spare ? 1 : 0);
+      w.put<double>(st.spare);
+    }
+    models_.write(w);
+    trainer_->write(w);
+    sac_.write(w);
+    w.put<std::uint8_t>(model_buffer_ ? 1 : 0);
+    if (model_buffer_) model_buffer_->write(w);
+    w.put<std::uint64_t>(report_.eval_steps.size());
+    for (std::size_t i = 0; i < report_.eval_steps.size(); ++i) {
+      w.put<std::int64_t>(report_.eval_steps[i]);
+      w.put<double>(report_.eval_returns[i]);
+      w.put<double>(report_.eval_scores[i]);
+    }
+    w.put<double>(report_.final_score);
+    w.put<double>(report_.best_score);
+    w.put<double>(report_.final_return);
+    w.put<double>(report_.phase1_seconds);
+    w.put<double>(report_.phase2_seconds);
+  }
+
+  void read_checkpoint(BinaryReader& r) {
+    const auto fp = r.get<std::uint64_t>("checkpoint.fingerprint");
+    if (fp != fingerprint_)
+      throw IoError("checkpoint belongs to another dataset or configuration", r.name(),
+                    "fingerprint " + to_text(fingerprint_), "fingerprint " + to_text(fp));
+    const auto m = r.get<std::int64_t>("checkpoint.model_steps_done");
+    const auto e = r.get<std::int64_t>("checkpoint.epochs_done");
+    if (m < 0 || m > cfg_.model_steps || e < 0 || e > cfg_.epochs || (e > 0 && m < cfg_.model_steps))
+      throw IoError("checkpoint counters out of range", r.name(),
+                    "model steps <= " + to_text(cfg_.model_steps) + ", epochs <= " + to_text(cfg_.epochs),
+                    to_text(m) + " model steps, " + to_text(e) + " epochs");
+    for (Rng* g : {&rng_init_, &rng_model_, &rng_rollout_, &rng_sac_, &rng_eval_}) {
+      Rng::State st;
+      for (auto& x : st.s) x = r.get<std::uint64_t>("checkpoint.rng");
+      st.has_spare = r.get<std::uint8_t>("checkpoint.rng") != 0;
+      st.spare = r.get<double>("checkpoint.rng");
+      try {
+        g->set_state(st);
+      } catch (const Error& err) {
+        throw IoError(std::string("corrupt RNG state: ") + err.what(), r.name());
+      }
+    }
+    models_.read(r);
+    trainer_->read(r);
+    sac_.read(r);
+    if (r.get<std::uint8_t>("checkpoint.has_model_buffer")) {
+      ensure_phase2();
+      model_buffer_->read(r);
+    }
+    const auto n = r.get<std::uint64_t>("checkpoint.evals");
+    if (n > static_cast<std::uint64_t>(cfg_.epochs))
+      throw IoError("checkpoint holds too many evaluations", r.name(), "<= " + to_text(cfg_.epochs), to_text(n));
+    SdvReport rep;
+    for (std::uint64_t i = 0; i < n; ++i) {
+      rep.eval_steps.push_back(r.get<std::int64_t>("checkpoint.eval_step"));
+      rep.eval_returns.push_back(r.get<double>("checkpoint.eval_return"));
+      rep.eval_scores.push_back(r.get<double>("checkpoint.eval_score"));
+    }
+    rep.final_score = r.get<double>("checkpoint.final_score");
+    rep.best_score = r.get<double>("checkpoint.best_score");
+    rep.final_return = r.get<double>("checkpoint.final_return");
+    rep.phase1_seconds = r.get<double>("checkpoint.phase1_seconds");
+    rep.phase2_seconds = r.get<double>("checkpoint.phase2_seconds");
+    report_ = rep;
+    model_steps_done_ = m;
+    epochs_done_ = e;
+    stopped_ = false;
+  }
+
+  std::int64_t model_steps_done() const { return model_steps_done_; }
+  std::int64_t epochs_done() const { return epochs_done_; }
 
   rl::EvalResult evaluate_policy() {
     return rl::evaluate(env_, [&](const Eigen::VectorXd& o, Eigen::VectorXd& a) { sac_.act(o, a, true, rng_eval_); },
@@ -214,6 +300,38 @@ class SdvPipeline {
   }
 
  private:
+  // Phase-2 objects, built on first use (or when a checkpoint holds a model buffer).
+  void ensure_phase2() {
+    if (model_buffer_) return;
+    ShapingConfig shaping = cfg_.shaping;
+    shaping.r_min = r_min_;
+    shaping.r_max = r_max_;
+    mdp_ = std::make_unique<LearnedMdp<S, Termination>>(models_, shaping, term_);
+    rollout_ = std::make_unique<Rollout<S, Termination>>(cfg_.rollout, *mdp_);
+    model_buffer_ = std::make_unique<data::ReplayBuffer<S>>(cfg_.models.obs_dim, cfg_.models.act_dim,
+                                                            cfg_.model_buffer_capacity);
+  }
+
+  /// Saves when due; returns true when training must stop (the stop request was honoured).
+  bool checkpoint_due(bool due, bool phase_end) {
+    const bool stop = ckpt_stop_ && ckpt_stop_();
+    if (ckpt_save_ && (phase_end || stop || due)) ckpt_save_();
+    if (stop) stopped_ = true;
+    return stop;
+  }
+
+  /// A checkpoint must never hold NaN: refuse to write one from a diverged state.
+  void check_finite_state() const {
+    auto bad = [](const Vector<S>& p) { return !p.allFinite(); };
+    const char* what = bad(models_.transition.params()) ? "transition model"
+                       : bad(models_.guidance.params())  ? "guidance model"
+                       : bad(sac_.actor().net().params()) ? "SAC actor"
+                                                          : nullptr;
+    if (what)
+      throw DivergenceError(std::string("non-finite parameters in the ") + what + "; no checkpoint written",
+                            "phase " + std::string(epochs_done_ > 0 || phase1_done() ? "2" : "1"));
+  }
+
   static double seconds_since(std::chrono::steady_clock::time_point t0) {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   }
@@ -224,6 +342,8 @@ class SdvPipeline {
     b.resize(O, A, n);
     Rng r(12345);  // the same holdout sample every time, independent of training
     held.sample(r, b);
+    models_.state_norm.normalize(b.obs);
+    models_.state_norm.normalize(b.next_obs);
     Matrix<S> tt(O + 1, n), gt(O, n);
     models_.targets(b.obs, b.next_obs, b.reward, tt, gt);
     typename models::GaussianMlp<S>::Workspace tws, gws;
@@ -239,15 +359,24 @@ class SdvPipeline {
   }
 
   SdvConfig cfg_;
-  const data::Dataset* dataset_;
   Env env_;
   Termination term_;
   Rng rng_init_, rng_model_, rng_rollout_, rng_sac_, rng_eval_;
   data::RewardScale reward_scale_;
   SdvModels<S> models_;
-  WeightedMleTrainer<S> t_trainer_, g_trainer_;
-  std::optional<value::ExpectileValueLearner<S>> values_;
+  std::unique_ptr<ModelTrainer<S>> trainer_;
   rl::Sac<S> sac_;
+  std::optional<data::ReplayBuffer<S>> real_, held_;
+  double r_min_ = 0, r_max_ = 0;
+  std::uint64_t fingerprint_ = 0;
+  std::int64_t model_steps_done_ = 0, epochs_done_ = 0;
+  std::unique_ptr<LearnedMdp<S, Termination>> mdp_;
+  std::unique_ptr<Rollout<S, Termination>> rollout_;
+  std::unique_ptr<data::ReplayBuffer<S>> model_buffer_;
+  std::int64_t ckpt_every_ = 1;
+  std::function<void()> ckpt_save_;
+  std::function<bool()> ckpt_stop_;
+  bool stopped_ = false;
   SdvReport report_;
 };
 

@@ -57,7 +57,8 @@ class BinaryWriter {
 };
 
 /// Writes `bytes` to `path` atomically: a reader sees either the old file or the new one.
-inline void write_file_atomically(const std::string& path, const std::string& bytes) {
+/// With `keep_previous`, the old file is renamed to <path>.prev just before the new one moves in.
+inline void write_file_atomically(const std::string& path, const std::string& bytes, bool keep_previous = false) {
   const std::string tmp = path + ".tmp";
   const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
   if (fd < 0) throw IoError("cannot open for writing", tmp);
@@ -75,6 +76,7 @@ inline void write_file_atomically(const std::string& path, const std::string& by
     std::remove(tmp.c_str());
     throw IoError("flush failed", tmp);
   }
+  if (keep_previous) std::rename(path.c_str(), (path + ".prev").c_str());  // absent on the first save
   if (std::rename(tmp.c_str(), path.c_str()) != 0) {
     std::remove(tmp.c_str());
     throw IoError("cannot rename temporary file into place", path);

@@ -12,6 +12,8 @@ namespace sdv::io {
 class CsvLogger {
  public:
   CsvLogger() = default;
+  CsvLogger(CsvLogger&&) = default;
+  CsvLogger& operator=(CsvLogger&&) = default;
   CsvLogger(const std::string& path, std::vector<std::string> columns) : path_(path), columns_(std::move(columns)) {
     out_.open(path);
     if (!out_) throw IoError("cannot open CSV file for writing", path);
@@ -20,6 +22,23 @@ class CsvLogger {
     out_.precision(10);
     out_.flush();
   }
+  /// Continues the log of a resumed run: keeps the header and the rows whose first column is at
+  /// most `last_step` (rows written after the checkpoint are recomputed), then appends.
+  static CsvLogger resume(const std::string& path, std::vector<std::string> columns, double last_step) {
+    std::ifstream in(path);
+    std::vector<std::string> keep;
+    std::string line;
+    bool header = true;
+    while (std::getline(in, line)) {
+      if (header) { header = false; continue; }
+      if (!line.empty() && std::stod(line.substr(0, line.find(','))) <= last_step) keep.push_back(line);
+    }
+    CsvLogger log(path, std::move(columns));
+    for (const auto& l : keep) log.out_ << l << '\n';
+    log.out_.flush();
+    return log;
+  }
+
   bool is_open() const { return out_.is_open(); }
   void row(std::initializer_list<double> values) {
     if (!out_.is_open()) return;
