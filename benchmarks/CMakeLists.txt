@@ -1,3 +1,11 @@
 find_package(benchmark REQUIRED)
 add_executable(sdv_bench bench_main.cpp bench_nn.cpp bench_rl.cpp bench_sdv.cpp)
 target_link_libraries(sdv_bench PRIVATE sdv_project_options benchmark::benchmark)
+
+add_executable(sdv_phase2_memory phase2_memory.cpp)
+target_link_libraries(sdv_phase2_memory PRIVATE sdv_project_options)
+if(SDV_BUILD_TESTS)
+  # The issue's memory bar, checked in CI: a 1M dataset and a full 1M model buffer under 1 GB.
+  add_test(NAME phase2_memory_under_1GB COMMAND sdv_phase2_memory --limit-mb 1024)
+  set_tests_properties(phase2_memory_under_1GB PROPERTIES TIMEOUT 600 ENVIRONMENT OMP_NUM_THREADS=1)
+endif()

@@ -49,3 +49,17 @@ echo "resumed:       $cut_scores"
 [ "$ref_scores" = "$cut_scores" ] || { echo "scores differ"; exit 1; }
 grep -q '"final_score"' "$work/cut/seed0/report.json"
 echo "kill-and-resume: bitwise identical policy and scores"
+
+# SIGINT: the run saves a checkpoint and exits with 130; resuming it also ends identically.
+"$bin/sdv_train" "${flags[@]}" --out "$work/int" > "$work/int.log" &
+pid=$!
+sleep "$(awk -v t="$total" 'BEGIN { printf "%.2f", 0.4 * t }')"
+kill -INT "$pid"
+rc=0
+wait "$pid" || rc=$?
+[ "$rc" -eq 130 ] || { echo "SIGINT: expected exit code 130, got $rc"; cat "$work/int.log"; exit 1; }
+[ -f "$work/int/seed0/checkpoint.bin" ] || { echo "SIGINT: no checkpoint written"; exit 1; }
+grep -q "interrupted: checkpoint" "$work/int.log"
+"$bin/sdv_train" --resume "$work/int" >> "$work/int.log"
+cmp "$work/ref/seed0/policy.bin" "$work/int/seed0/policy.bin"
+echo "SIGINT: checkpoint saved, exit 130, resumed run bitwise identical"

@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <string>
 #include <string_view>
@@ -84,6 +85,12 @@ inline void write_file_atomically(const std::string& path, const std::string& by
 }
 
 inline std::string read_whole_file(const std::string& path) {
+  // A directory opens as an empty stream and /dev/zero or a FIFO never ends: only regular files.
+  std::error_code ec;
+  const auto st = std::filesystem::status(path, ec);
+  if (std::filesystem::exists(st) && !std::filesystem::is_regular_file(st))
+    throw IoError("not a regular file", path, "a readable file",
+                  std::filesystem::is_directory(st) ? "a directory" : "a special file");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw IoError("cannot open file", path, "a readable file", "no such file or no permission");
   std::string s((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());

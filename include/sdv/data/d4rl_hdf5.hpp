@@ -16,6 +16,7 @@
 
 #include <hdf5.h>
 
+#include <algorithm>
 #include <cfloat>
 #include <cmath>
 #include <cstdint>
@@ -104,6 +105,15 @@ inline bool exists(hid_t loc, const std::string& path) {
   }
 }
 
+/// D4RL files hold their arrays themselves. An external link would make HDF5 open another file
+/// (any path, even a FIFO that blocks forever), so one is refused.
+inline void reject_external_link(hid_t loc, const std::string& path, const std::string& key) {
+  H5L_info_t info;
+  if (H5Lget_info(loc, key.c_str(), &info, H5P_DEFAULT) >= 0 && info.type == H5L_TYPE_EXTERNAL)
+    throw IoError("'" + key + "' is an external link to another file", path, "a dataset stored in this file",
+                  "an external link");
+}
+
 inline std::string class_name(H5T_class_t c) {
   switch (c) {
     case H5T_INTEGER: return "integer";
@@ -144,6 +154,7 @@ inline std::string dims_text(const std::vector<hsize_t>& dims) {
 /// lies inside the file, so a corrupt header cannot make sdv allocate terabytes.
 inline Array read_numeric(hid_t file, const std::string& path, const std::string& key, int min_rank,
                           int max_rank, const std::string& shape_hint, bool allow_enum = false) {
+  reject_external_link(file, path, key);
   Handle ds(H5Dopen2(file, key.c_str(), H5P_DEFAULT), H5Dclose);
   if (!ds) throw IoError("cannot open dataset '" + key + "' (is it a group?)", path, "a dataset", last_error());
   Handle type(H5Dget_type(ds.get()), H5Tclose);
@@ -177,6 +188,25 @@ inline Array read_numeric(hid_t file, const std::string& path, const std::string
       throw IoError("dataset '" + key + "' extends past the end of the file (truncated?)", path,
                     to_text(offset + H5Dget_storage_size(ds.get())) + " bytes", to_text(file_size) + " bytes");
   }
+  // The values must come from the file. A header that declares more data than the file holds,
+  // even compressed (deflate's best ratio is about 1032:1), or declares data that was never
+  // written (reads would return fill values), is corrupt: refuse it before allocating.
+  if (count > 0) {
+    const hsize_t stored = H5Dget_storage_size(ds.get());
+    hsize_t file_size = 0;
+    if (H5Fget_filesize(file, &file_size) < 0) file_size = 0;
+    const std::size_t elem = std::max<std::size_t>(1, H5Tget_size(type.get()));
+    if (stored == 0)
+      throw IoError("dataset '" + key + "' declares " + dims_text(a.dims) + " values but holds no data", path,
+                    "data stored in the file", "no storage allocated");
+    constexpr hsize_t kMaxExpansion = 1100;
+    const hsize_t backing = std::min(stored, file_size);
+    if (count > kMaxExpansion * backing / elem)
+      throw IoError("dataset '" + key + "' declares more values than the file can hold (corrupt header?)", path,
+                    "at most " + to_text(kMaxExpansion * backing / elem) + " values for " + to_text(backing) +
+                        " stored bytes",
+                    dims_text(a.dims));
+  }
   a.values.resize(static_cast<std::size_t>(count));
   if (count > 0 &&
       H5Dread(ds.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, a.values.data()) < 0)
@@ -206,6 +236,7 @@ class Scalar {
   Scalar(Handle h, bool is_attribute) : h_(std::move(h)), attr_(is_attribute) {}
   Handle type() const { return {attr_ ? H5Aget_type(h_.get()) : H5Dget_type(h_.get()), H5Tclose}; }
   Handle space() const { return {attr_ ? H5Aget_space(h_.get()) : H5Dget_space(h_.get()), H5Sclose}; }
+  hid_t id() const { return h_.get(); }
   bool read(hid_t mem_type, void* buf) const {
     return (attr_ ? H5Aread(h_.get(), mem_type, buf)
                   : H5Dread(h_.get(), mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, buf)) >= 0;
@@ -236,6 +267,11 @@ inline std::string read_string(const Scalar& s, const std::string& path, const s
     return out;
   }
   const std::size_t n = H5Tget_size(type.get());
+  // A string is stored in the file: a declared length beyond the file's size is a corrupt header.
+  const Handle owner(H5Iget_file_id(s.id()), H5Fclose);  // a new reference to the open file
+  if (hsize_t file_size = 0; !owner || H5Fget_filesize(owner.get(), &file_size) < 0 || n > file_size)
+    throw IoError("metadata '" + key + "' declares an implausible string length", path,
+                  "at most the file's size", to_text(n) + " bytes");
   H5Tset_size(mem.get(), n + 1);  // room for the terminator HDF5 adds on conversion
   H5Tset_strpad(mem.get(), H5T_STR_NULLTERM);
   std::vector<char> buf(n + 1, '\0');
@@ -268,6 +304,7 @@ inline bool open_metadata(hid_t file, const std::string& path, const std::string
                           bool& is_attribute) {
   const std::string key = "metadata/" + name;
   if (exists(file, key)) {
+    reject_external_link(file, path, key);
     out = Handle(H5Dopen2(file, key.c_str(), H5P_DEFAULT), H5Dclose);
     if (!out) throw IoError("metadata '" + key + "' is not a dataset", path, "a scalar dataset", last_error());
     is_attribute = false;
@@ -285,6 +322,7 @@ inline bool open_metadata(hid_t file, const std::string& path, const std::string
 inline DatasetMetadata read_metadata(hid_t file, const std::string& path) {
   DatasetMetadata m;
   if (!exists(file, "metadata")) return m;
+  reject_external_link(file, path, "metadata");
   Handle h;
   bool attr = false;
   if (open_metadata(file, path, "env", h, attr)) m.env = read_string(Scalar(std::move(h), attr), path, "metadata/env");

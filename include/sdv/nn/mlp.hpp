@@ -265,6 +265,12 @@ class Mlp {
       throw IoError("MLP scalar type in file differs", r.name(), to_text(sizeof(S)) + "-byte floats",
                     to_text(scalar) + "-byte floats");
     Vector<S> p = r.get_matrix<S>("mlp.params", params_.size(), 1);
+    // A NaN or infinite weight (a diverged run saved, or a corrupt file with a valid checksum)
+    // would silently poison every output: refuse it here, naming where it is.
+    for (Index i = 0; i < p.size(); ++i)
+      if (!std::isfinite(static_cast<double>(p(i))))
+        throw IoError("non-finite MLP parameter in file at index " + to_text(i), r.name(), "finite numbers",
+                      to_text(p(i)));
     params_ = p;
   }
 
