@@ -60,3 +60,31 @@ if(TARGET sdv_train AND TARGET sdv_make_dataset)
             ${CMAKE_CURRENT_BINARY_DIR}/kill_resume)
   set_tests_properties(kill_and_resume PROPERTIES TIMEOUT 300 ENVIRONMENT OMP_NUM_THREADS=1)
 endif()
+
+# Bad-input campaign (Reliability, item 3): every loader fed malformed files in C++ (one process,
+# so it prints the number of cases), and every program fed bad flags and files by a shell driver.
+add_executable(sdv_test_bad_input bad_input/test_bad_input.cpp)
+target_link_libraries(sdv_test_bad_input PRIVATE sdv_project_options GTest::gtest GTest::gtest_main)
+add_test(NAME bad_input_loaders COMMAND sdv_test_bad_input)
+set_tests_properties(bad_input_loaders PROPERTIES TIMEOUT 600 ENVIRONMENT OMP_NUM_THREADS=1)
+if(SDV_BUILD_EXAMPLES)
+  set(SDV_BAD_FILES_HELPER "")
+  if(TARGET sdv_hdf5)
+    add_executable(sdv_bad_input_files bad_input/make_bad_files.cpp)
+    target_link_libraries(sdv_bad_input_files PRIVATE sdv_project_options)
+    set(SDV_BAD_FILES_HELPER $<TARGET_FILE:sdv_bad_input_files>)
+  endif()
+  # The examples are defined after tests/, so they are named by generator expressions.
+  add_test(NAME bad_input_programs
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/bad_input/run_bad_input.sh
+            $<TARGET_FILE_DIR:sdv_train> ${CMAKE_CURRENT_BINARY_DIR}/bad_input_programs "${SDV_BAD_FILES_HELPER}")
+  set_tests_properties(bad_input_programs PROPERTIES TIMEOUT 900 ENVIRONMENT OMP_NUM_THREADS=1)
+endif()
+
+# Same seed and thread count: bitwise identical outputs from every program.
+if(TARGET sdv_train AND TARGET sdv_make_dataset AND TARGET sdv_dataset_info)
+  add_test(NAME determinism_all_programs
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/determinism.sh $<TARGET_FILE_DIR:sdv_train>
+            ${CMAKE_CURRENT_BINARY_DIR}/determinism)
+  set_tests_properties(determinism_all_programs PROPERTIES TIMEOUT 900)
+endif()

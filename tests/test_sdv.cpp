@@ -270,3 +270,16 @@ TEST(LearnedMdp, ShapedRewardUsesGuidanceMeanAndClip) {
     EXPECT_EQ(done(j), 0.0);
   }
 }
+
+TEST(Expectile, AdvantagesAfterUpdateReuseCurrentNextValues) {
+  // Reusing V(s') from the Q step must give exactly what recomputing it gives.
+  Rng rng(9);
+  value::ExpectileValueLearner<double> vl(small_value(6), rng);
+  const auto b = random_batch(3, 2, 6, rng);
+  vl.update(b);
+  Vector<double> at1, ag1, at2, ag2;
+  vl.advantages(b, at1, ag1, /*after_update=*/true);
+  vl.advantages(b, at2, ag2);
+  EXPECT_TRUE(at1 == at2);
+  EXPECT_TRUE(ag1 == ag2);
+}

@@ -100,6 +100,7 @@ struct H5Item {
   std::string text;
   std::size_t fixed_size = 0;
   bool attr_is_text = false;
+  bool h5py_bool = false;  // Numeric: store as h5py's bool enum instead of file_type
 };
 
 using D4rlSpec = std::map<std::string, H5Item>;
@@ -182,9 +183,10 @@ inline bool write_spec(const std::string& path, const D4rlSpec& spec) {
     switch (item.as) {
       case H5Item::As::Numeric: {
         Handle sp = space_for(item.dims);
-        Handle ds(H5Dcreate2(loc, key.c_str(), item.file_type, sp.get(), lcpl.get(), H5P_DEFAULT, H5P_DEFAULT),
-                  H5Dclose);
-        ok = ok && ds && write_values(ds.get(), item.file_type, item.values);
+        const Handle b = item.h5py_bool ? data::h5::bool_type() : Handle();
+        const hid_t type = item.h5py_bool ? b.get() : item.file_type;
+        Handle ds(H5Dcreate2(loc, key.c_str(), type, sp.get(), lcpl.get(), H5P_DEFAULT, H5P_DEFAULT), H5Dclose);
+        ok = ok && ds && write_values(ds.get(), type, item.values);
         break;
       }
       case H5Item::As::Text:
@@ -392,7 +394,7 @@ inline std::vector<D4rlCase> d4rl_cases(const std::string& dir) {
                  s["terminals"].file_type = H5T_IEEE_F64LE;
                  s["terminals"].values[1] = 0.5;
                }, "'terminals'"});
-  c.push_back({"terminals-float-nan", [](D4rlSpec& s) {
+  c.push_back({"terminals-float-nan", [nan](D4rlSpec& s) {
                  s["terminals"].file_type = H5T_IEEE_F64LE;
                  s["terminals"].values[1] = nan;
                }, "'terminals'"});
@@ -481,6 +483,7 @@ inline std::vector<D4rlCase> d4rl_cases(const std::string& dir) {
   // Every row is a timeout and there is no next_observations: nothing usable is left.
   c.push_back({"no-usable-rows", [](D4rlSpec& s) {
                  s.erase("next_observations");
+                 s["terminals"].values.assign(24, 0.0);
                  s["timeouts"].values.assign(24, 1.0);
                }, "no transitions left"});
   return c;
@@ -492,13 +495,8 @@ inline std::vector<std::pair<std::string, D4rlSpec>> good_d4rl_specs() {
   g.emplace_back("good", good_spec());
   g.emplace_back("good-no-next", good_spec(24, 3, 1, false));
   D4rlSpec bools = good_spec();
-  {
-    const data::h5::Handle b = data::h5::bool_type();
-    // The enum type must outlive write_spec: copy it into a type kept for the process.
-    static const hid_t kept = H5Tcopy(b.get());
-    bools["terminals"].file_type = kept;
-    bools["timeouts"].file_type = kept;
-  }
+  bools["terminals"].h5py_bool = true;
+  bools["timeouts"].h5py_bool = true;
   g.emplace_back("good-bool-flags", bools);
   D4rlSpec ints = good_spec();
   ints["observations"].file_type = H5T_STD_I64LE;

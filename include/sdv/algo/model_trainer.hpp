@@ -52,7 +52,7 @@ class ModelTrainer {
     row.step = step_index;
     if (values_) {
       row.value = values_->update(batch);
-      values_->advantages(batch, adv_t_, adv_g_);
+      values_->advantages(batch, adv_t_, adv_g_, /*after_update=*/true);
     }
     models_->targets(batch.obs, batch.next_obs, batch.reward, t_target_, g_target_);
     tws_.net.input.topRows(O) = batch.obs;

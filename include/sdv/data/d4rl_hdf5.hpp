@@ -21,6 +21,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <limits>
 #include <string>
@@ -164,6 +165,10 @@ inline Array read_numeric(hid_t file, const std::string& path, const std::string
   if (!(cls == H5T_FLOAT || cls == H5T_INTEGER || (allow_enum && cls == H5T_ENUM)))
     throw IoError("dataset '" + key + "' has the wrong type", path,
                   allow_enum ? "numbers or booleans" : "float32 or float64 numbers", class_name(cls));
+  // A corrupt type can declare any size; HDF5 would allocate (and clear) it per element.
+  if (const std::size_t size = H5Tget_size(type.get()); size < 1 || size > 16)
+    throw IoError("dataset '" + key + "' has an implausible element size", path, "1 to 16 bytes",
+                  to_text(size) + " bytes");
   const int rank = H5Sget_simple_extent_ndims(space.get());
   Array a;
   if (rank < 0) throw IoError("cannot read the shape of dataset '" + key + "'", path, "", last_error());
@@ -237,6 +242,7 @@ class Scalar {
   Handle type() const { return {attr_ ? H5Aget_type(h_.get()) : H5Dget_type(h_.get()), H5Tclose}; }
   Handle space() const { return {attr_ ? H5Aget_space(h_.get()) : H5Dget_space(h_.get()), H5Sclose}; }
   hid_t id() const { return h_.get(); }
+  bool is_attribute() const { return attr_; }
   bool read(hid_t mem_type, void* buf) const {
     return (attr_ ? H5Aread(h_.get(), mem_type, buf)
                   : H5Dread(h_.get(), mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, buf)) >= 0;
@@ -246,6 +252,78 @@ class Scalar {
   Handle h_;
   bool attr_;
 };
+
+/// Reads the variable-length string held by a scalar contiguous dataset from the file's bytes,
+/// without HDF5's vlen conversion: HDF5 1.10 trusts the heap ID and the global heap collection it
+/// points to, so a corrupt one makes it read out of bounds (SIGSEGV in H5HG_read) or allocate and
+/// clear gigabytes (H5T__conv_vlen). Here the heap ID and the collection are checked against the
+/// file's size and each other. Returns false where the layout is not this one (compact storage,
+/// 4-byte addresses): then HDF5 reads the string.
+inline bool read_vlen_string_raw(hid_t ds, const std::string& path, const std::string& key, std::string& out) {
+  Handle dcpl(H5Dget_create_plist(ds), H5Pclose);
+  if (!dcpl || H5Pget_layout(dcpl.get()) != H5D_CONTIGUOUS) return false;
+  const Handle file(H5Iget_file_id(ds), H5Fclose);
+  if (!file) return false;
+  Handle fcpl(H5Fget_create_plist(file.get()), H5Pclose);
+  std::size_t sizeof_addr = 0, sizeof_size = 0;
+  hsize_t userblock = 0, file_size = 0;
+  if (!fcpl || H5Pget_sizes(fcpl.get(), &sizeof_addr, &sizeof_size) < 0 || sizeof_addr != 8 || sizeof_size != 8 ||
+      H5Pget_userblock(fcpl.get(), &userblock) < 0 || H5Fget_filesize(file.get(), &file_size) < 0)
+    return false;
+  auto corrupt = [&](const std::string& why) {
+    return IoError("metadata '" + key + "' is corrupt: " + why, path, "a valid variable-length string", "");
+  };
+  const haddr_t offset = H5Dget_offset(ds);
+  if (offset == HADDR_UNDEF) throw corrupt("no data stored");
+  const int fd = ::open(path.c_str(), O_RDONLY);
+  if (fd < 0) throw IoError("cannot reopen file to read metadata '" + key + "'", path);
+  struct Closer {
+    int fd;
+    ~Closer() { ::close(fd); }
+  } closer{fd};
+  auto read_at = [&](std::uint64_t at, void* buf, std::size_t n) {
+    return at <= file_size && n <= file_size - at &&
+           ::pread(fd, buf, n, static_cast<off_t>(at)) == static_cast<ssize_t>(n);
+  };
+  auto le = [](const unsigned char* p, int n) {
+    std::uint64_t v = 0;
+    for (int i = n - 1; i >= 0; --i) v = (v << 8) | p[i];
+    return v;
+  };
+  // The dataset's 16 bytes: sequence length (4), heap collection address (8), object index (4).
+  unsigned char id[16];
+  if (!read_at(offset, id, sizeof id)) throw corrupt("heap ID past the end of the file");
+  const std::uint64_t length = le(id, 4), collection = le(id + 4, 8), index = le(id + 12, 4);
+  if (length == 0) {
+    out.clear();
+    return true;
+  }
+  // The collection: "GCOL", version 1, 3 reserved bytes, its size (8); then objects of
+  // index (2), reference count (2), reserved (4), size (8) and data padded to 8 bytes.
+  if (collection > file_size || userblock > file_size - collection) throw corrupt("heap address outside the file");
+  const std::uint64_t base = userblock + collection;
+  unsigned char head[16];
+  if (!read_at(base, head, sizeof head) || std::memcmp(head, "GCOL", 4) != 0 || head[4] != 1)
+    throw corrupt("no global heap collection at the heap address");
+  const std::uint64_t csize = le(head + 8, 8);
+  if (csize < 16 || csize > file_size - base) throw corrupt("global heap collection larger than the file");
+  for (std::uint64_t at = base + 16; at + 16 <= base + csize;) {
+    unsigned char obj[16];
+    if (!read_at(at, obj, sizeof obj)) break;
+    const std::uint64_t oi = le(obj, 2), osize = le(obj + 8, 8);
+    if (oi == 0) break;  // the free space ends the objects
+    if (osize > base + csize - (at + 16)) throw corrupt("global heap object larger than its collection");
+    if (oi == index) {
+      if (length > osize) throw corrupt("string longer than its heap object");
+      out.assign(static_cast<std::size_t>(length), '\0');
+      if (!read_at(at + 16, out.data(), out.size())) throw corrupt("string past the end of the file");
+      out.resize(std::strlen(out.c_str()));  // HDF5 stops at a NUL too
+      return true;
+    }
+    at += 16 + ((osize + 7) / 8) * 8;
+  }
+  throw corrupt("heap object " + to_text(index) + " not found");
+}
 
 inline std::string read_string(const Scalar& s, const std::string& path, const std::string& key) {
   Handle type = s.type(), space = s.space();
@@ -259,6 +337,9 @@ inline std::string read_string(const Scalar& s, const std::string& path, const s
   Handle mem(H5Tcopy(H5T_C_S1), H5Tclose);
   H5Tset_cset(mem.get(), H5Tget_cset(type.get()));
   if (H5Tis_variable_str(type.get()) > 0) {
+    if (std::string raw; !s.is_attribute() && read_vlen_string_raw(s.id(), path, key, raw)) return raw;
+    // Attributes and compact datasets: HDF5's own conversion, which trusts the global heap (see
+    // read_vlen_string_raw; tests/fuzz/README.md lists this as a known HDF5 1.10 weakness).
     H5Tset_size(mem.get(), H5T_VARIABLE);
     char* p = nullptr;
     if (!s.read(mem.get(), &p)) throw IoError("cannot read metadata '" + key + "'", path, "", last_error());
@@ -293,6 +374,9 @@ T read_number(const Scalar& s, hid_t mem_type, const std::string& path, const st
   if (H5Sget_simple_extent_npoints(space.get()) != 1)
     throw IoError("metadata '" + key + "' is not a single value", path, "1 number",
                   to_text(H5Sget_simple_extent_npoints(space.get())) + " values");
+  if (const std::size_t size = H5Tget_size(type.get()); size < 1 || size > 16)
+    throw IoError("metadata '" + key + "' has an implausible number size", path, "1 to 16 bytes",
+                  to_text(size) + " bytes");
   T v{};
   if (!s.read(mem_type, &v)) throw IoError("cannot read metadata '" + key + "'", path, "", last_error());
   return v;
@@ -346,11 +430,20 @@ inline DatasetMetadata read_metadata(hid_t file, const std::string& path) {
 
 // --- writing -------------------------------------------------------------------------------
 
+/// Creation properties without modification times, so that the same data gives the same bytes
+/// (HDF5 stamps every object with its creation time by default).
+inline Handle untimed(hid_t cls) {
+  Handle p(H5Pcreate(cls), H5Pclose);
+  H5Pset_obj_track_times(p.get(), 0);
+  return p;
+}
+
 inline void write_array(hid_t loc, const std::string& path, const std::string& key, hid_t file_type,
                         hid_t mem_type, const std::vector<hsize_t>& dims, const void* data) {
   Handle space(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr), H5Sclose);
   if (!space) throw IoError("cannot create dataspace for '" + key + "'", path, "", last_error());
-  Handle ds(H5Dcreate2(loc, key.c_str(), file_type, space.get(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Dclose);
+  Handle dcpl = untimed(H5P_DATASET_CREATE);
+  Handle ds(H5Dcreate2(loc, key.c_str(), file_type, space.get(), H5P_DEFAULT, dcpl.get(), H5P_DEFAULT), H5Dclose);
   if (!ds || H5Dwrite(ds.get(), mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data) < 0)
     throw IoError("cannot write dataset '" + key + "' (disk full?)", path, "", last_error());
 }
@@ -358,7 +451,8 @@ inline void write_array(hid_t loc, const std::string& path, const std::string& k
 inline void write_scalar(hid_t loc, const std::string& path, const std::string& key, hid_t file_type,
                          hid_t mem_type, const void* data) {
   Handle space(H5Screate(H5S_SCALAR), H5Sclose);
-  Handle ds(H5Dcreate2(loc, key.c_str(), file_type, space.get(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Dclose);
+  Handle dcpl = untimed(H5P_DATASET_CREATE);
+  Handle ds(H5Dcreate2(loc, key.c_str(), file_type, space.get(), H5P_DEFAULT, dcpl.get(), H5P_DEFAULT), H5Dclose);
   if (!space || !ds || H5Dwrite(ds.get(), mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data) < 0)
     throw IoError("cannot write metadata '" + key + "'", path, "", last_error());
 }
@@ -524,7 +618,8 @@ inline void save_d4rl_hdf5(const std::string& path, const Dataset& d) {
   const auto n = static_cast<hsize_t>(d.size());
   try {
     {
-      Handle file(H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose);
+      Handle fcpl = untimed(H5P_FILE_CREATE);
+      Handle file(H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, fcpl.get(), H5P_DEFAULT), H5Fclose);
       if (!file) throw IoError("cannot create HDF5 file", tmp, "a writable path", last_error());
       const hid_t f = file.get();
       // Column-major obs_dim x N in memory is row-major N x obs_dim in the file.
@@ -539,7 +634,7 @@ inline void save_d4rl_hdf5(const std::string& path, const Dataset& d) {
       // validate() checked the flags are 0 or 1, so their bytes are the enum's int8 values.
       write_array(f, tmp, "terminals", b.get(), b.get(), {n}, d.terminals.data());
       write_array(f, tmp, "timeouts", b.get(), b.get(), {n}, d.timeouts.data());
-      Handle meta(H5Gcreate2(f, "metadata", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose);
+      Handle meta(H5Gcreate2(f, "metadata", H5P_DEFAULT, untimed(H5P_GROUP_CREATE).get(), H5P_DEFAULT), H5Gclose);
       if (!meta) throw IoError("cannot create group 'metadata'", tmp, "", last_error());
       write_string(meta.get(), tmp, "env", d.metadata.env);
       write_string(meta.get(), tmp, "kind", d.metadata.kind);

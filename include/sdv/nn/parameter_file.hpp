@@ -8,6 +8,8 @@
 #include <cstdint>
 #include <cstring>
 #include <string>
+#include <type_traits>
+#include <utility>
 
 namespace sdv::nn {
 
@@ -27,6 +29,7 @@ void save_parameters(const std::string& path, const T& object, const std::string
 }
 
 /// Loads into an object with `read(BinaryReader&)` whose architecture must match the file's.
+/// On any error a copyable object is left unchanged.
 template <class T>
 void load_parameters(const std::string& path, T& object, const std::string& kind) {
   BinaryReader r = BinaryReader::from_file(path);
@@ -44,8 +47,16 @@ void load_parameters(const std::string& path, T& object, const std::string& kind
     throw IoError("unsupported parameter file version", path, to_text(kParamFormatVersion), to_text(version));
   const std::string found = r.get_string("kind");
   if (found != kind) throw IoError("parameter file holds another kind of object", path, kind, found);
-  object.read(r);
-  r.expect_end();
+  if constexpr (std::is_copy_constructible_v<T> && std::is_move_assignable_v<T>) {
+    // Read into a copy: a file rejected after its payload (trailing data) leaves `object` as it was.
+    T loaded = object;
+    loaded.read(r);
+    r.expect_end();
+    object = std::move(loaded);
+  } else {
+    object.read(r);
+    r.expect_end();
+  }
 }
 
 }  // namespace sdv::nn

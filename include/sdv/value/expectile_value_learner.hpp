@@ -156,10 +156,12 @@ class ExpectileValueLearner {
   }
 
   /// Advantages of the batch's transitions under the current V and Qhat (Eq. 5, 6).
-  void advantages(const Batch& b, Vector<S>& a_transition, Vector<S>& a_guidance) {
+  /// Right after update(b) on the same batch, V(s') from the Q step is still current (only Q and
+  /// Qhat changed since): pass `after_update` to reuse it instead of recomputing it.
+  void advantages(const Batch& b, Vector<S>& a_transition, Vector<S>& a_guidance, bool after_update = false) {
     check(b);
     const S gamma = static_cast<S>(cfg_.gamma);
-    min_head(v_, vn_ws_, b.next_obs, nullptr, v_next_);
+    if (!after_update) min_head(v_, vn_ws_, b.next_obs, nullptr, v_next_);
     min_head(v_, vs_ws_, b.obs, nullptr, vs_min_);
     min_head(q_target_, qt_ws_, b.obs, &b.act, qhat_);
     a_transition.resize(b.size());
