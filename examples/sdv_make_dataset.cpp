@@ -16,6 +16,7 @@
 #include <filesystem>
 #include <functional>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -78,11 +79,11 @@ int run(Env env, const EnvDefaults& def, const io::Cli& cli) {
   const std::string out_dir = cli.str("out");
 #if defined(SDV_WITH_HDF5)
   const bool write = !out_dir.empty();
+  // Made and checked for writability (an existing read-only directory too) before training.
+  std::optional<io::OutputDir> out_guard;
   if (write) {
-    std::error_code ec;
-    std::filesystem::create_directories(out_dir, ec);
-    if (ec || !std::filesystem::is_directory(out_dir))
-      throw IoError("cannot create output directory", out_dir, "a writable directory", ec.message());
+    out_guard.emplace(out_dir, "--out", kProgram);
+    out_guard->keep();
   }
 #else
   std::printf("%s: HDF5 is not available (built without SDV_WITH_HDF5): the datasets are made in "

@@ -32,8 +32,12 @@ int run(Env env, const io::Cli& cli) {
   oc.start_steps = cli.integer("start-steps", 0);
   oc.eval_every = cli.integer("eval-every", 1);
   oc.eval_episodes = static_cast<int>(cli.integer("eval-episodes", 1, 100000));
-  oc.buffer_capacity = std::min<std::int64_t>(oc.total_steps, cli.integer("buffer", 1));
+  // Capped: the buffer is allocated up front, and 1e8 transitions of Pendulum are already 3.6 GB.
+  oc.buffer_capacity = std::min<std::int64_t>(oc.total_steps, cli.integer("buffer", 1, 100000000));
   const auto seed = static_cast<std::uint64_t>(cli.integer("seed", 0));
+  // Output files must be writable before training, not found unwritable after it.
+  if (!cli.str("save-policy").empty()) io::check_output_file(cli.str("save-policy"), "--save-policy", "sdv_online_sac");
+  if (!cli.str("csv").empty()) io::check_output_file(cli.str("csv"), "--csv", "sdv_online_sac");
 
   Rng init(seed);
   rl::Sac<float> sac(sc, init);
@@ -91,7 +95,7 @@ int main(int argc, char** argv) {
         .option("gamma", "0.99", "discount")
         .option("tau", "0.005", "Polyak coefficient for target critics")
         .option("hidden", "256", "hidden width of actor and critics (2 layers each)")
-        .option("buffer", "1000000", "replay buffer capacity")
+        .option("buffer", "1000000", "replay buffer capacity (at most 1e8)")
         .option("threads", "1", "threads for batched maths")
         .option("csv", "", "write a CSV log of evaluations and losses to this file")
         .option("save-policy", "", "write the trained actor to this parameter file");

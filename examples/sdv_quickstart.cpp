@@ -15,6 +15,7 @@
 #include <filesystem>
 #include <fstream>
 #include <mutex>
+#include <optional>
 #include <thread>
 
 #if defined(_OPENMP)
@@ -66,15 +67,23 @@ int main(int argc, char** argv) {
     if (!cli.parse(argc, argv)) return 0;
     const int seeds = static_cast<int>(cli.integer("seeds", 1, 100));
     const int jobs = static_cast<int>(cli.integer("jobs", 1, 64));
+    // Every flag is parsed here, before any work: parsed inside the worker threads, a bad value
+    // threw out of a std::thread (std::terminate, SIGABRT) after the dataset had been made.
+    const std::optional<std::int64_t> model_steps =
+        cli.has("model-steps") ? std::optional<std::int64_t>(cli.integer("model-steps", 0)) : std::nullopt;
+    const std::optional<std::int64_t> epochs =
+        cli.has("epochs") ? std::optional<std::int64_t>(cli.integer("epochs", 1)) : std::nullopt;
+    const auto dataset_seed = static_cast<std::uint64_t>(cli.integer("dataset-seed", 0));
     const fs::path out = cli.str("out");
-    fs::create_directories(out);
+    io::OutputDir out_dir(cli.str("out"), "--out", "sdv_quickstart");
+    out_dir.keep();
     const auto t0 = std::chrono::steady_clock::now();
     auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
 
     // 1. The dataset: SAC's replay buffer up to the point where it reached the medium target.
     envs::Pendulum env;
     data::CollectConfig cc;
-    cc.seed = static_cast<std::uint64_t>(cli.integer("dataset-seed", 0));
+    cc.seed = dataset_seed;
     cc.medium_target = 50.0;
     cc.max_train_steps = 20000;
     cc.n_steps = 1000;
@@ -110,8 +119,8 @@ int main(int argc, char** argv) {
         algo::SdvConfig cfg = algo::make_config(env.obs_dim(), env.act_dim(), "pendulum-medium-replay");
         cfg.apply_variant(variant);
         cfg.seed = seed;
-        if (cli.has("model-steps")) cfg.model_steps = cli.integer("model-steps", 0);
-        if (cli.has("epochs")) cfg.epochs = cli.integer("epochs", 1);
+        if (model_steps) cfg.model_steps = *model_steps;
+        if (epochs) cfg.epochs = *epochs;
         algo::SdvPipeline<envs::Pendulum, envs::NeverTerminates> run(cfg, ds, env, envs::Pendulum::termination());
         run.train_models();
         run.train_policy([&](const algo::PolicyLogRow& row) {

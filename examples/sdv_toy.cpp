@@ -195,8 +195,11 @@ int main(int argc, char** argv) {
         .flag("variants", "run all four variants (sdv, sdv-b, sdv-p, sdv-n), not only sdv and sdv-n")
         .flag("quiet", "print only the results, not the model tables");
     if (!cli.parse(argc, argv)) return 0;
+    const int threads = static_cast<int>(cli.integer("threads", 1, 256));  // checked with or without OpenMP
 #if defined(_OPENMP)
-    omp_set_num_threads(static_cast<int>(cli.integer("threads", 1, 256)));
+    omp_set_num_threads(threads);
+#else
+    (void)threads;
 #endif
     const envs::ToyTask task = envs::toy_task_from_string(cli.str("task"));
     Rng data_rng(static_cast<std::uint64_t>(cli.integer("dataset-seed", 0)));

@@ -13,6 +13,7 @@
 #include <sdv/nn/parameter_file.hpp>
 
 #include <atomic>
+#include <algorithm>
 #include <chrono>
 #include <csignal>
 #include <cstdio>
@@ -138,7 +139,11 @@ algo::SdvConfig resolve(const io::Cli& cli, Index obs_dim, Index act_dim, const 
   set_d("f", c.real_fraction, 0, 1);
   set_d("lambda", c.shaping.lambda, 0, 1e6);
   set_b("penalty-on-mean", c.shaping.use_mean_next_state);
-  if (cli.has("penalty-norm")) c.shaping.norm = algo::penalty_norm_from_string(cli.str("penalty-norm"));
+  if (cli.has("penalty-norm")) {
+    const auto v = cli.str("penalty-norm");
+    if (v != "l1" && v != "l2") throw InvalidArgument("unknown --penalty-norm '" + v + "'", "sdv_train", "l2 or l1", v);
+    c.shaping.norm = algo::penalty_norm_from_string(v);
+  }
   set_i("model-buffer", c.model_buffer_capacity, 1, 1000000000);
   if (cli.has("sac-lr")) c.sac.actor_lr = c.sac.critic_lr = c.sac.alpha_lr = cli.num("sac-lr", 1e-12, 1);
   if (cli.has("sac-width")) c.sac.actor_width = c.sac.critic_width = cli.integer("sac-width", 1, 1 << 16);
@@ -164,7 +169,8 @@ std::vector<std::uint64_t> parse_seeds(const std::string& s) {
     } catch (...) {
       used = 0;
     }
-    if (item.empty() || used != item.size())
+    // Digits only: stoull alone would take "-1" (as 2^64 - 1), "+1" and " 1".
+    if (item.empty() || used != item.size() || item.find_first_not_of("0123456789") != std::string::npos)
       throw InvalidArgument("--seeds must be comma-separated non-negative integers", "sdv_train", "e.g. 0,1,2", s);
     out.push_back(v);
     if (comma == std::string::npos) break;
@@ -208,9 +214,19 @@ int train(const io::Cli& cli, Env env, Term term, bool resuming, const std::vect
   // Everything that can be wrong with the input is checked before any training starts.
   const auto seeds = parse_seeds(cli.str("seeds"));
   const std::string kind = cli.str("generate");
+  if (cli.str("dataset").empty()) {
+    const auto& known = data::dataset_kinds();
+    if (std::find(known.begin(), known.end(), kind) == known.end())
+      throw InvalidArgument("unknown --generate kind '" + kind + "'", "sdv_train",
+                            "random, medium, medium-replay, expert or medium-expert", kind);
+  }
   const std::string preset = cli.str("preset").empty() ? env.name() + "-" + kind : cli.str("preset");
   algo::SdvConfig base = resolve(cli, env.obs_dim(), env.act_dim(), preset);
+  const auto ckpt_every = cli.integer("checkpoint-every", 1);
   const fs::path out = cli.str("out");
+  // An unusable --out fails here, not after the dataset is loaded or generated (minutes); until
+  // training starts the guard removes the directories it created, so a rejected run leaves none.
+  io::OutputDir out_guard(cli.str("out"), "--out", "sdv_train");
   data::Dataset ds;
   std::string source;
   if (!cli.str("dataset").empty()) {
@@ -238,7 +254,7 @@ int train(const io::Cli& cli, Env env, Term term, bool resuming, const std::vect
                           "obs " + to_text(ds.obs_dim()) + ", act " + to_text(ds.act_dim()));
   std::printf("[%7.1fs] dataset %s: %lld transitions, %zu episodes\n", elapsed(), source.c_str(),
               static_cast<long long>(ds.size()), data::episodes(ds).size());
-  const auto ckpt_every = cli.integer("checkpoint-every", 1);
+  out_guard.keep();  // everything is checked: the run starts
   fs::create_directories(out);
   if (!resuming) {
     std::ofstream a(out / "args.txt");

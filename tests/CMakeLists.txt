@@ -88,3 +88,5 @@ if(TARGET sdv_train AND TARGET sdv_make_dataset AND TARGET sdv_dataset_info)
             ${CMAKE_CURRENT_BINARY_DIR}/determinism)
   set_tests_properties(determinism_all_programs PROPERTIES TIMEOUT 900)
 endif()
+# The paper's toy tasks: environments, datasets, and SDV against SDV-n (about a minute).
+sdv_test(sdv_test_toy test_toy.cpp)

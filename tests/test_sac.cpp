@@ -238,3 +238,28 @@ TEST(SacPendulum, ReachesMinus200Within20000Steps) {
   EXPECT_GE(best, -200.0) << "stopped at step " << last.step;
   EXPECT_LE(last.step, 20000);
 }
+
+#if defined(_OPENMP)
+#include <omp.h>
+TEST(Sac, TwoThreadsComputeTheSameUpdate) {
+  // Twin critics run as parallel tasks and the actor's batch is split: same maths, to rounding.
+  Vector<double> actor[2], critic[2], target[2];
+  const int keep = omp_get_max_threads();
+  for (int t = 0; t < 2; ++t) {
+    omp_set_num_threads(t + 1);
+    Rng rng(21);
+    rl::SacConfig c = small_config(256);
+    rl::Sac<double> sac(c, rng);
+    Rng data(22);
+    const auto b = random_batch(3, 2, 256, data);
+    for (int i = 0; i < 3; ++i) sac.update(b, rng);
+    actor[t] = sac.actor().net().params();
+    critic[t] = sac.critic(1).params();
+    target[t] = sac.target_critic(0).params();
+  }
+  omp_set_num_threads(keep);
+  EXPECT_LT((actor[0] - actor[1]).cwiseAbs().maxCoeff(), 1e-9);
+  EXPECT_LT((critic[0] - critic[1]).cwiseAbs().maxCoeff(), 1e-9);
+  EXPECT_LT((target[0] - target[1]).cwiseAbs().maxCoeff(), 1e-9);
+}
+#endif

@@ -283,3 +283,32 @@ TEST(Expectile, AdvantagesAfterUpdateReuseCurrentNextValues) {
   EXPECT_TRUE(at1 == at2);
   EXPECT_TRUE(ag1 == ag2);
 }
+
+#include <sdv/algo/model_trainer.hpp>
+#if defined(_OPENMP)
+#include <omp.h>
+TEST(ModelTrainer, TwoThreadsComputeTheSameStep) {
+  // Twin heads and the two models run as parallel tasks: same maths, to rounding.
+  Vector<double> t[2], g[2], v[2];
+  const int keep = omp_get_max_threads();
+  for (int th = 0; th < 2; ++th) {
+    omp_set_num_threads(th + 1);
+    auto cfg = algo::make_config(3, 2, "hopper-medium");
+    cfg.batch_size = cfg.value.batch_size = 256;
+    cfg.value.width = cfg.models.transition_width = cfg.models.guidance_width = 16;
+    Rng rng(31);
+    algo::SdvModels<double> models(cfg.models, data::Normalizer<double>(3), rng);
+    algo::ModelTrainer<double> trainer(cfg, models, rng);
+    Rng data(32);
+    const auto b = random_batch(3, 2, 256, data);
+    for (int i = 0; i < 3; ++i) trainer.step(b);
+    t[th] = models.transition.params();
+    g[th] = models.guidance.params();
+    v[th] = trainer.values()->v(1).params();
+  }
+  omp_set_num_threads(keep);
+  EXPECT_LT((t[0] - t[1]).cwiseAbs().maxCoeff(), 1e-9);
+  EXPECT_LT((g[0] - g[1]).cwiseAbs().maxCoeff(), 1e-9);
+  EXPECT_LT((v[0] - v[1]).cwiseAbs().maxCoeff(), 1e-9);
+}
+#endif

@@ -1,0 +1,381 @@
+#!/usr/bin/env bash
+# Bad-input campaign for sdv's programs (Reliability, item 3). Every flag of every program gets
+# unknown names, missing values, non-numbers and out-of-range values; the dataset loaders get
+# missing, empty, directory, garbage, truncated and malformed files (written by
+# sdv_bad_input_files) and datasets whose dimensions disagree with the environment; output paths
+# get unwritable locations. Each rejected run must:
+#   * exit with code 2 (bad input): not 0, not 1, not a signal, not a timeout (`timeout 60`);
+#   * print on stderr a message naming the flag, file or key;
+#   * print no sanitizer report, no "terminate called", no training progress on stdout;
+#   * return within MAX_SECONDS (default 5): flags are checked before any training starts;
+#   * leave no output behind (the --out directory, --csv or --save-policy file it was given).
+# A few controls (each program's --help, tiny valid runs) must succeed, so that the rejections
+# above are not an artefact of a broken program. Prints the number of cases.
+#
+# Usage: run_bad_input.sh BIN_DIR WORK_DIR [SDV_BAD_INPUT_FILES]
+#   BIN_DIR: where sdv_train, sdv_online_sac, ... are; programs that are absent are skipped.
+#   SDV_BAD_INPUT_FILES: the helper that writes malformed HDF5 files (absent without HDF5).
+set -uo pipefail
+
+if [[ $# -lt 2 ]]; then
+  echo "usage: $0 BIN_DIR WORK_DIR [SDV_BAD_INPUT_FILES]" >&2
+  exit 2
+fi
+bin=$1 work=$2 helper=${3:-}
+max_seconds=${MAX_SECONDS:-5}
+rm -rf "$work"
+mkdir -p "$work/files" "$work/runs"
+cases=0 controls=0 failures=0 skipped=0
+declare -A per_program
+
+fail() {
+  echo "FAIL [$1]: $2" >&2
+  failures=$((failures + 1))
+}
+
+# reject NAME EXPECT ABSENT PROGRAM ARGS...
+#   EXPECT: text stderr must contain (fixed string); ABSENT: a path that must not exist after
+#   the run ("" for none).
+reject() {
+  local name=$1 expect=$2 absent=$3 prog=$4
+  shift 4
+  local exe="$bin/$prog"
+  if [[ ! -x $exe ]]; then
+    skipped=$((skipped + 1))
+    return
+  fi
+  cases=$((cases + 1))
+  per_program[$prog]=$(( ${per_program[$prog]:-0} + 1 ))
+  local out="$work/runs/$cases.out" err="$work/runs/$cases.err"
+  local t0=$EPOCHREALTIME
+  timeout 60 "$exe" "$@" >"$out" 2>"$err" </dev/null
+  local rc=$?
+  local secs
+  secs=$(awk -v a="$t0" -v b="$EPOCHREALTIME" 'BEGIN { printf "%.2f", b - a }')
+  local label="$prog $name"
+  if [[ $rc -eq 124 ]]; then fail "$label" "timed out after 60 s"; return; fi
+  if [[ $rc -gt 128 ]]; then fail "$label" "killed by signal $((rc - 128)): $(tail -c 600 "$err")"; return; fi
+  if [[ $rc -ne 2 ]]; then fail "$label" "exit code $rc, expected 2; stderr: $(tail -c 600 "$err")"; return; fi
+  if [[ ! -s $err ]]; then fail "$label" "no message on stderr"; return; fi
+  if [[ -n $expect ]] && ! grep -qF -- "$expect" "$err"; then
+    fail "$label" "message does not contain '$expect': $(tail -c 600 "$err")"
+  fi
+  if grep -qE 'Sanitizer|runtime error:|terminate called|Segmentation fault|std::bad_alloc|filesystem error' "$err"; then
+    fail "$label" "crash-like or unhandled error on stderr: $(tail -c 600 "$err")"
+  fi
+  if grep -qE 'generating|training step|models +[0-9]+/|epoch +[0-9]+/|collected|^step ' "$out"; then
+    fail "$label" "work started before the input was rejected: $(head -c 300 "$out")"
+  fi
+  if awk -v s="$secs" -v m="$max_seconds" 'BEGIN { exit !(s > m) }'; then
+    fail "$label" "took ${secs}s to reject (limit ${max_seconds}s): checked after work started?"
+  fi
+  if [[ -n $absent && -e $absent ]]; then
+    fail "$label" "left output behind: $absent"
+  fi
+}
+
+# accept NAME PROGRAM ARGS...: a control that must exit 0.
+accept() {
+  local name=$1 prog=$2
+  shift 2
+  [[ -x "$bin/$prog" ]] || return 0
+  controls=$((controls + 1))
+  local err="$work/runs/control$controls.err"
+  timeout 300 "$bin/$prog" "$@" >"$work/runs/control$controls.out" 2>"$err" </dev/null
+  local rc=$?
+  [[ $rc -eq 0 ]] || fail "$prog $name (control)" "exit code $rc: $(tail -c 600 "$err")"
+}
+
+fresh() { echo "$work/runs/new_$((cases + 1))"; }  # an output path the next case must not create
+
+# ---- files -----------------------------------------------------------------------------------
+F=$work/files
+have_hdf5=0
+if [[ -n $helper && -x $helper ]]; then
+  if "$helper" "$F" >"$work/helper.log" 2>&1; then have_hdf5=1; else
+    fail "sdv_bad_input_files" "could not write the test files: $(tail -c 600 "$work/helper.log")"
+  fi
+fi
+: >"$F/empty.hdf5"
+mkdir -p "$F/a_directory.hdf5"
+echo "not a dataset" >"$F/plain.txt"
+long_value=$(printf 'x%.0s' $(seq 1 20000))
+
+# The output argument of the next case: OUT=(FLAG PATH) with a fresh PATH that the case must not
+# create, or OUT=() for programs without output (FLAG "").
+OUT=() ABS=""
+next_out() {
+  if [[ -n $1 ]]; then ABS=$(fresh); OUT=("$1" "$ABS"); else ABS=""; OUT=(); fi
+}
+
+# Flags every program shares in form: unknown, single-dash, positional, '--', '--=v'.
+generic() {
+  local prog=$1 outflag=$2
+  next_out "$outflag"; reject "unknown flag" "--bogus" "$ABS" "$prog" "${OUT[@]}" --bogus
+  next_out "$outflag"; reject "unknown flag with value" "--bogus" "$ABS" "$prog" "${OUT[@]}" --bogus=3
+  next_out "$outflag"; reject "typo of a flag" "--seedz" "$ABS" "$prog" "${OUT[@]}" --seedz 1
+  next_out "$outflag"; reject "single dash" "-x" "$ABS" "$prog" "${OUT[@]}" -x
+  next_out "$outflag"; reject "positional argument" "stray" "$ABS" "$prog" "${OUT[@]}" stray
+  next_out "$outflag"; reject "bare --" "--" "$ABS" "$prog" "${OUT[@]}" --
+  next_out "$outflag"; reject "--=value" "--" "$ABS" "$prog" "${OUT[@]}" --=1
+  next_out "$outflag"; reject "--help=1" "--help" "$ABS" "$prog" "${OUT[@]}" --help=1
+}
+
+# A numeric flag: missing value (last argument), empty, non-numeric, junk suffix, NaN, overflow,
+# and the out-of-range values given after the flag name.
+numeric() {
+  local prog=$1 outflag=$2 flag=$3 v
+  shift 3
+  next_out "$outflag"; reject "--$flag missing value" "--$flag" "$ABS" "$prog" "${OUT[@]}" "--$flag"
+  next_out "$outflag"; reject "--$flag empty" "--$flag" "$ABS" "$prog" "${OUT[@]}" "--$flag="
+  next_out "$outflag"; reject "--$flag abc" "--$flag" "$ABS" "$prog" "${OUT[@]}" "--$flag" abc
+  next_out "$outflag"; reject "--$flag 1x" "--$flag" "$ABS" "$prog" "${OUT[@]}" "--$flag" 1x
+  next_out "$outflag"; reject "--$flag nan" "--$flag" "$ABS" "$prog" "${OUT[@]}" "--$flag" nan
+  next_out "$outflag"; reject "--$flag 1e999999" "--$flag" "$ABS" "$prog" "${OUT[@]}" "--$flag" 1e999999
+  for v in "$@"; do
+    next_out "$outflag"; reject "--$flag $v" "--$flag" "$ABS" "$prog" "${OUT[@]}" "--$flag" "$v"
+  done
+}
+
+# A string flag with a fixed set of values; EMPTY_OK=1 where "" means "the default".
+choice() {
+  local prog=$1 outflag=$2 flag=$3 expect=$4 empty_ok=${5:-0}
+  next_out "$outflag"; reject "--$flag missing value" "--$flag" "$ABS" "$prog" "${OUT[@]}" "--$flag"
+  next_out "$outflag"; reject "--$flag bogus" "$expect" "$ABS" "$prog" "${OUT[@]}" "--$flag" bogus
+  next_out "$outflag"; reject "--$flag long" "$expect" "$ABS" "$prog" "${OUT[@]}" "--$flag" "$long_value"
+  if [[ $empty_ok -eq 0 ]]; then
+    next_out "$outflag"; reject "--$flag empty" "$expect" "$ABS" "$prog" "${OUT[@]}" "--$flag="
+  fi
+}
+
+# ---- sdv_train ---------------------------------------------------------------------------------
+T=sdv_train
+generic $T --out
+numeric $T --out model-steps -1 2.5 99999999999999999999
+numeric $T --out batch-size 0 -5 2000000
+numeric $T --out alpha 1e7 -1e7 inf
+numeric $T --out w-max 0 -1
+numeric $T --out model-lr 0 -1e-3 2
+numeric $T --out value-lr 0 -1
+numeric $T --out expectile 0 1 1.5 -0.5
+numeric $T --out gamma 1.5 -0.1 1.0000001
+numeric $T --out beta -0.1 2
+numeric $T --out value-width 0 70000
+numeric $T --out value-depth 0 65
+numeric $T --out v-loss-on-min 2 -1
+numeric $T --out t-width 0
+numeric $T --out t-depth 0 100
+numeric $T --out g-width 0
+numeric $T --out g-depth 0
+numeric $T --out predict-delta 2
+numeric $T --out normalize 3
+numeric $T --out holdout 1 -0.1 0.995
+numeric $T --out log-every 0
+numeric $T --out epochs 0 -1
+numeric $T --out steps-per-epoch 0
+numeric $T --out rollout-batch 0 200000000
+numeric $T --out k 0 -1 10001 2.5
+numeric $T --out f 1.5 -0.1 1.0001
+numeric $T --out lambda -1 -0.001 2e6
+numeric $T --out penalty-on-mean 2
+numeric $T --out model-buffer 0
+numeric $T --out sac-lr 0 -3e-4 1.5
+numeric $T --out sac-width 0
+numeric $T --out tau -0.1 1.5
+numeric $T --out eval-every 0
+numeric $T --out eval-episodes 0
+numeric $T --out threads 0 257 -1
+numeric $T --out checkpoint-every 0 -10
+choice $T --out variance "variance"
+choice $T --out reward-scaling "reward-scaling"
+choice $T --out penalty-norm "--penalty-norm"
+choice $T --out variant "variant"
+choice $T --out preset "preset" 1
+choice $T --out env "environment"
+choice $T --out generate "--generate"
+for s in a "1,,2" -1 "" "1," ",1" "+1" " 1" "0x10" "1.5" "99999999999999999999999"; do
+  o=$(fresh); reject "--seeds '$s'" "--seeds" "$o" $T --out "$o" --seeds "$s"
+done
+o=$(fresh); reject "--seeds missing value" "--seeds" "$o" $T --out "$o" --seeds
+o=$(fresh); reject "--out missing value" "--out" "" $T --out
+reject "--out empty" "--out" "" $T --out ""
+reject "--out under /proc" "/proc/sdv_bad_input" "/proc/sdv_bad_input" $T --out /proc/sdv_bad_input
+reject "--out /proc (exists, unwritable)" "/proc" "" $T --out /proc
+reject "--out under a file" "/dev/null/x" "" $T --out /dev/null/x
+reject "--out is a file" "$F/plain.txt" "" $T --out "$F/plain.txt"
+o=$(fresh); reject "--resume of nothing" "args.txt" "$o" $T --resume "$o"
+mkdir -p "$F/resume_ok" "$F/resume_other" "$F/resume_bad_flag" "$F/resume_bad_value"
+printf -- '--out\n%s\n' "$F/resume_ok" >"$F/resume_ok/args.txt"
+printf -- '--out\n%s\n' "$F/elsewhere" >"$F/resume_other/args.txt"
+printf -- '--bogus\n--out\n%s\n' "$F/resume_bad_flag" >"$F/resume_bad_flag/args.txt"
+printf -- '--lambda\n-1\n--out\n%s\n' "$F/resume_bad_value" >"$F/resume_bad_value/args.txt"
+reject "--resume with other flags" "--resume" "" $T --resume "$F/resume_ok" --epochs 3
+reject "--resume, args.txt names another --out" "another output directory" "$F/elsewhere" $T --resume "$F/resume_other"
+reject "--resume, args.txt has an unknown flag" "--bogus" "" $T --resume "$F/resume_bad_flag"
+reject "--resume, args.txt has a bad value" "--lambda" "" $T --resume "$F/resume_bad_value"
+reject "--resume missing value" "--resume" "" $T --resume
+o=$(fresh); reject "--dataset missing file" "$F/absent.hdf5" "$o" $T --out "$o" --dataset "$F/absent.hdf5"
+o=$(fresh); reject "--dataset empty file" "$F/empty.hdf5" "$o" $T --out "$o" --dataset "$F/empty.hdf5"
+o=$(fresh); reject "--dataset directory" "$F/a_directory.hdf5" "$o" $T --out "$o" --dataset "$F/a_directory.hdf5"
+o=$(fresh); reject "--dataset text file" "$F/plain.txt" "$o" $T --out "$o" --dataset "$F/plain.txt"
+o=$(fresh); reject "--dataset /dev/null" "/dev/null" "$o" $T --out "$o" --dataset /dev/null
+if [[ $have_hdf5 -eq 1 ]]; then
+  # Every malformed file, through sdv_train and sdv_dataset_info.
+  while IFS=$'\t' read -r name path expect; do
+    o=$(fresh); reject "--dataset $name" "$path" "$o" $T --out "$o" --dataset "$path"
+    if [[ -n $expect ]]; then
+      o=$(fresh); reject "--dataset $name (key)" "$expect" "$o" $T --out "$o" --dataset "$path"
+    fi
+  done <"$F/cases.tsv"
+  o=$(fresh); reject "dataset obs 5/act 2 for pendulum" "dimensions disagree" "$o" $T --out "$o" --dataset "$F/good-obs5-act2.hdf5"
+  o=$(fresh); reject "pendulum dataset for toy-discrete" "dimensions disagree" "$o" $T --out "$o" \
+    --env toy-discrete --preset toy-discrete --dataset "$F/good-pendulum.hdf5"
+  o=$(fresh); reject "pendulum dataset for toy-continuous" "dimensions disagree" "$o" $T --out "$o" \
+    --env toy-continuous --preset toy-continuous --dataset "$F/good-pendulum.hdf5"
+  # A valid dataset with each bad output location: rejected before loading it.
+  reject "good dataset, --out under /proc" "/proc/sdv_x" "/proc/sdv_x" $T --out /proc/sdv_x --dataset "$F/good-pendulum.hdf5"
+  reject "good dataset, --out /proc" "/proc" "" $T --out /proc --dataset "$F/good-pendulum.hdf5"
+  reject "good dataset, --out is a file" "plain.txt" "" $T --out "$F/plain.txt" --dataset "$F/good-pendulum.hdf5"
+  # A valid dataset with a bad hyperparameter: rejected before loading it, nothing created.
+  o=$(fresh); reject "good dataset, --lambda -1" "--lambda" "$o" $T --out "$o" --dataset "$F/good-pendulum.hdf5" --lambda -1
+  o=$(fresh); reject "good dataset, --f 2" "--f" "$o" $T --out "$o" --dataset "$F/good-pendulum.hdf5" --f 2
+fi
+
+# ---- sdv_make_dataset --------------------------------------------------------------------------
+M=sdv_make_dataset
+generic $M --out
+numeric $M --out steps 0 -1 200000000 1.5
+numeric $M --out target-score inf -inf
+numeric $M --out expert-target-score inf
+numeric $M --out max-train-steps 0 -5
+numeric $M --out seed -1 1.5
+numeric $M --out threads 0 300
+numeric $M --out hidden 0 100000
+numeric $M --out start-steps -1
+numeric $M --out eval-every 0
+numeric $M --out eval-episodes 0 100001
+numeric $M --out behavior-episodes 0
+choice $M --out env "environment"
+choice $M --out kind "kind"
+for k in "random,,medium" "random," "medium,expert,bogus" "ALL"; do
+  o=$(fresh); reject "--kind '$k'" "kind" "$o" $M --out "$o" --kind "$k"
+done
+reject "--out under /proc" "/proc/sdv_mk" "/proc/sdv_mk" $M --out /proc/sdv_mk --kind random --steps 200
+reject "--out /proc (exists, unwritable)" "/proc" "" $M --out /proc --kind random --steps 200
+reject "--out under a file" "/dev/null/x" "" $M --out /dev/null/x --kind random --steps 200
+reject "--out is a file" "plain.txt" "" $M --out "$F/plain.txt" --kind random --steps 200
+
+# ---- sdv_online_sac ----------------------------------------------------------------------------
+S=sdv_online_sac
+generic $S --csv
+numeric $S --csv steps 0 -1
+numeric $S --csv start-steps -1
+numeric $S --csv eval-every 0
+numeric $S --csv eval-episodes 0
+numeric $S --csv seed -1
+numeric $S --csv batch-size 0 -1 2000000
+numeric $S --csv lr 0 -3e-4 1.5
+numeric $S --csv gamma 1.5 -0.5
+numeric $S --csv tau -0.1 2
+numeric $S --csv hidden 0
+numeric $S --csv buffer 0 1000000000000
+numeric $S --csv threads 0 257
+choice $S --csv env "environment"
+o=$(fresh); reject "--csv under /proc" "--csv" "$o" $S --save-policy "$o" --csv /proc/sdv_x/log.csv
+o=$(fresh); reject "--csv is a directory" "--csv" "$o" $S --save-policy "$o" --csv "$F"
+o=$(fresh); reject "--csv in a missing directory" "--csv" "$o" $S --save-policy "$o" --csv "$F/no/such/log.csv"
+o=$(fresh); reject "--save-policy under /proc" "--save-policy" "$o" $S --csv "$o" --save-policy /proc/sdv_x/p.bin
+o=$(fresh); reject "--save-policy is a directory" "--save-policy" "$o" $S --csv "$o" --save-policy "$F"
+o=$(fresh); reject "--save-policy in /proc" "--save-policy" "$o" $S --csv "$o" --save-policy /proc/p.bin
+o=$(fresh); reject "--save-policy under a file" "--save-policy" "$o" $S --csv "$o" --save-policy /dev/null/p.bin
+o=$(fresh); reject "--csv missing value" "--csv" "$o" $S --save-policy "$o" --csv
+
+# ---- sdv_quickstart ----------------------------------------------------------------------------
+Q=sdv_quickstart
+generic $Q --out
+numeric $Q --out seeds 0 101 -1
+numeric $Q --out jobs 0 65
+numeric $Q --out model-steps -1
+numeric $Q --out epochs 0 -2
+numeric $Q --out dataset-seed -1
+reject "--out under /proc" "/proc/sdv_q" "/proc/sdv_q" $Q --out /proc/sdv_q
+reject "--out /proc (exists, unwritable)" "/proc" "" $Q --out /proc
+reject "--out under a file" "/dev/null/x" "" $Q --out /dev/null/x
+reject "--out empty" "--out" "" $Q --out ""
+
+# ---- sdv_toy -----------------------------------------------------------------------------------
+Y=sdv_toy
+generic $Y ""
+numeric $Y "" seed -1
+numeric $Y "" seeds 0 1001
+numeric $Y "" dataset-seed -1
+numeric $Y "" discrete-std 0 -1 11
+numeric $Y "" model-steps -1
+numeric $Y "" epochs 0
+numeric $Y "" steps-per-epoch 0
+numeric $Y "" rollout-batch 0
+numeric $Y "" width 0 70000
+numeric $Y "" model-lr 0 -1 2
+numeric $Y "" lambda -1 2e6
+numeric $Y "" alpha 2e6 -2e6
+numeric $Y "" f -0.5 1.5
+numeric $Y "" threads 0 257
+choice $Y "" task "task"
+for f in quiet variants penalty-on-mean; do
+  reject "--$f=1 (flag with a value)" "--$f" "" $Y "--$f=1"
+done
+
+# ---- sdv_dataset_info --------------------------------------------------------------------------
+I=sdv_dataset_info
+reject "no FILE" "no FILE" "" $I
+reject "two FILEs" "more than one FILE" "" $I "$F/a" "$F/b"
+reject "unknown option" "--bogus" "" $I --bogus
+reject "single dash" "-x" "" $I -x
+reject "--json=1" "--json=1" "" $I --json=1 "$F/plain.txt"
+reject "missing file" "$F/absent.hdf5" "" $I "$F/absent.hdf5"
+reject "empty file" "$F/empty.hdf5" "" $I "$F/empty.hdf5"
+reject "directory" "$F/a_directory.hdf5" "" $I "$F/a_directory.hdf5"
+reject "text file" "$F/plain.txt" "" $I "$F/plain.txt"
+reject "/dev/null" "/dev/null" "" $I /dev/null
+reject "long path" "$F/xxxx" "" $I "$F/$long_value"
+if [[ $have_hdf5 -eq 1 ]]; then
+  while IFS=$'\t' read -r name path expect; do
+    reject "$name" "$path" "" $I "$path"
+    if [[ -n $expect ]]; then reject "$name (key)" "$expect" "" $I "$path"; fi
+    # --json must not print a report for a file it could not load (the only exception: a file
+    # that loads but fails validation gets its report, and still exit 2).
+    reject "$name --json" "$path" "" $I --json "$path"
+  done <"$F/cases.tsv"
+fi
+
+# ---- controls ----------------------------------------------------------------------------------
+for p in sdv_train sdv_make_dataset sdv_online_sac sdv_quickstart sdv_toy sdv_dataset_info; do
+  accept "--help" "$p" --help
+done
+if [[ $have_hdf5 -eq 1 ]]; then
+  accept "loads the good file" $I "$F/good-pendulum.hdf5"
+  # A tiny valid training run: the output directory is kept and filled.
+  ok_out="$work/runs/ok_train/nested"
+  accept "tiny run" $T --out "$ok_out" --dataset "$F/good-pendulum.hdf5" --model-steps 20 --log-every 10 \
+    --epochs 1 --steps-per-epoch 5 --rollout-batch 10 --eval-episodes 1 --batch-size 16 --value-width 8 \
+    --t-width 8 --g-width 8 --sac-width 8 --model-buffer 1000
+  [[ ! -x "$bin/$T" || -f "$ok_out/seed0/policy.bin" ]] || fail "$T tiny run (control)" "no $ok_out/seed0/policy.bin"
+  # A dataset made by sdv_make_dataset for Pendulum, given to sdv_train for another environment.
+  made="$work/runs/made"
+  accept "tiny random dataset" $M --kind random --steps 300 --behavior-episodes 1 --out "$made"
+  if [[ -f "$made/pendulum-random.hdf5" ]]; then
+    o=$(fresh); reject "made pendulum dataset for toy-continuous" "dimensions disagree" "$o" $T --out "$o" \
+      --env toy-continuous --preset toy-continuous --dataset "$made/pendulum-random.hdf5"
+  elif [[ -x "$bin/$M" ]]; then
+    fail "$M tiny random dataset (control)" "no $made/pendulum-random.hdf5"
+  fi
+fi
+ok_csv="$work/runs/ok_sac.csv" ok_pol="$work/runs/ok_sac.bin"
+accept "tiny run" $S --steps 300 --start-steps 100 --eval-every 300 --eval-episodes 1 --hidden 8 --batch-size 16 \
+  --csv "$ok_csv" --save-policy "$ok_pol"
+[[ ! -x "$bin/$S" || (-f $ok_csv && -f $ok_pol) ]] || fail "$S tiny run (control)" "missing $ok_csv or $ok_pol"
+
+summary=""
+for p in "${!per_program[@]}"; do summary+=" $p=${per_program[$p]}"; done
+echo "bad-input program cases: $cases ($summary ), controls: $controls, failures: $failures, skipped (program absent): $skipped"
+[[ $failures -eq 0 ]]

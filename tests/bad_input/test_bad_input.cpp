@@ -41,8 +41,14 @@ const auto* const kPrinter = ::testing::AddGlobalTestEnvironment(new CountPrinte
 
 class TempDir {
  public:
+  // tmpfs where there is one: the campaign writes tens of thousands of small files.
+  static fs::path base() {
+    std::error_code ec;
+    if (fs::is_directory("/dev/shm", ec) && ::access("/dev/shm", W_OK) == 0) return "/dev/shm";
+    return fs::temp_directory_path();
+  }
   explicit TempDir(const std::string& tag)
-      : path_(fs::temp_directory_path() / ("sdv_bad_input_" + tag + "_" + std::to_string(::getpid()))) {
+      : path_(base() / ("sdv_bad_input_" + tag + "_" + std::to_string(::getpid()))) {
     fs::remove_all(path_);
     fs::create_directories(path_);
   }

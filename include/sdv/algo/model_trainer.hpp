@@ -5,6 +5,7 @@
 #include <sdv/algo/sdv_config.hpp>
 #include <sdv/algo/sdv_models.hpp>
 #include <sdv/algo/weighted_mle.hpp>
+#include <sdv/core/parallel.hpp>
 #include <sdv/data/transition_batch.hpp>
 #include <sdv/value/expectile_value_learner.hpp>
 
@@ -55,11 +56,17 @@ class ModelTrainer {
       values_->advantages(batch, adv_t_, adv_g_, /*after_update=*/true);
     }
     models_->targets(batch.obs, batch.next_obs, batch.reward, t_target_, g_target_);
-    tws_.net.input.topRows(O) = batch.obs;
-    tws_.net.input.bottomRows(A) = batch.act;
-    row.transition = t_trainer_.step(tws_, t_target_, values_ ? &adv_t_ : nullptr);
-    gws_.net.input = batch.obs;
-    row.guidance = g_trainer_.step(gws_, g_target_, values_ ? &adv_g_ : nullptr);
+    // T and g are independent given the advantages: one task each.
+    run_tasks(2, [&](int k) {
+      if (k == 0) {
+        tws_.net.input.topRows(O) = batch.obs;
+        tws_.net.input.bottomRows(A) = batch.act;
+        row.transition = t_trainer_.step(tws_, t_target_, values_ ? &adv_t_ : nullptr);
+      } else {
+        gws_.net.input = batch.obs;
+        row.guidance = g_trainer_.step(gws_, g_target_, values_ ? &adv_g_ : nullptr);
+      }
+    });
     if (!std::isfinite(row.transition.loss) || !std::isfinite(row.guidance.loss) ||
         !std::isfinite(row.value.v_loss) || !std::isfinite(row.value.q_loss))
       throw DivergenceError("non-finite loss in model training", "phase 1, step " + to_text(step_index),

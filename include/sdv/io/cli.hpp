@@ -4,12 +4,18 @@
 // (exit code 2) for unknown flags, missing values and values that do not parse.
 #include <sdv/core/error.hpp>
 
+#include <cerrno>
 #include <cstdint>
+#include <cstring>
+#include <filesystem>
 #include <iostream>
 #include <map>
 #include <sstream>
 #include <string>
 #include <vector>
+
+#include <fcntl.h>
+#include <unistd.h>
 
 namespace sdv::io {
 
@@ -154,6 +160,79 @@ class Cli {
   std::map<std::string, std::string> values_;
   std::map<std::string, bool> given_, flags_;
 };
+
+/// An output directory given on the command line (`flag`, e.g. "--out"), made and checked for
+/// writability up front, so that a bad path fails in milliseconds instead of after minutes of
+/// work. Until keep() is called the guard removes the directories it created: a run rejected
+/// before it starts (bad dataset, dimensions, ...) leaves nothing behind.
+class OutputDir {
+ public:
+  OutputDir(const std::string& dir, const std::string& flag, const std::string& program) : dir_(dir) {
+    namespace fs = std::filesystem;
+    if (dir.empty()) throw InvalidArgument(flag + " is empty", program, "a directory path", "''");
+    std::error_code ec;
+    // The outermost directory this call creates: what to remove if the run is rejected. Only
+    // paths that certainly do not exist are claimed (a status error stops the walk).
+    for (fs::path p = fs::absolute(dir, ec); !ec && !p.empty(); p = p.parent_path()) {
+      std::error_code st_ec;  // set for "not found" too: the type tells
+      if (fs::symlink_status(p, st_ec).type() != fs::file_type::not_found) break;
+      created_ = p;
+      if (p == p.parent_path()) break;
+    }
+    ec.clear();
+    fs::create_directories(dir, ec);
+    if (ec || !fs::is_directory(dir))
+      throw IoError("cannot create output directory (" + flag + ")", dir, "a writable directory",
+                    ec ? ec.message() : "exists and is not a directory");
+    const std::string probe = (fs::path(dir) / (".sdv_write_test_" + std::to_string(::getpid()))).string();
+    const int fd = ::open(probe.c_str(), O_WRONLY | O_CREAT | O_EXCL, 0600);
+    if (fd < 0) {
+      const std::string why = std::strerror(errno);
+      remove_created();
+      throw IoError("output directory is not writable (" + flag + ")", dir, "a writable directory", why);
+    }
+    ::close(fd);
+    ::unlink(probe.c_str());
+  }
+  OutputDir(const OutputDir&) = delete;
+  OutputDir& operator=(const OutputDir&) = delete;
+  ~OutputDir() {
+    if (!kept_) remove_created();
+  }
+  /// The run has started: keep the directory whatever happens next.
+  void keep() { kept_ = true; }
+  const std::string& path() const { return dir_; }
+
+ private:
+  void remove_created() {
+    std::error_code ec;
+    if (!created_.empty()) std::filesystem::remove_all(created_, ec);
+    created_.clear();
+  }
+  std::string dir_;
+  std::filesystem::path created_;
+  bool kept_ = false;
+};
+
+/// Checks that an output file named by `flag` can be written, before any work: it is not a
+/// directory and a file can be created next to it (the check leaves nothing behind).
+inline void check_output_file(const std::string& path, const std::string& flag, const std::string& program) {
+  namespace fs = std::filesystem;
+  if (path.empty()) throw InvalidArgument(flag + " is empty", program, "a file path", "''");
+  std::error_code ec;
+  if (fs::is_directory(path, ec))
+    throw IoError("output file is a directory (" + flag + ")", path, "a file path", "a directory");
+  const fs::path parent = fs::path(path).parent_path().empty() ? fs::path(".") : fs::path(path).parent_path();
+  if (!fs::is_directory(parent, ec))
+    throw IoError("directory of output file does not exist (" + flag + ")", path, "an existing directory",
+                  parent.string());
+  const std::string probe = path + ".sdv_write_test_" + std::to_string(::getpid());
+  const int fd = ::open(probe.c_str(), O_WRONLY | O_CREAT | O_EXCL, 0600);
+  if (fd < 0)
+    throw IoError("cannot write output file (" + flag + ")", path, "a writable location", std::strerror(errno));
+  ::close(fd);
+  ::unlink(probe.c_str());
+}
 
 /// Runs a program's body, mapping sdv errors to exit codes: 2 bad input, 1 runtime failure.
 template <class F>

@@ -171,9 +171,14 @@ class Mlp {
 #pragma omp parallel num_threads(T) if (T > 1)
 #endif
     {
-      const int t = T > 1 ? thread_id() : 0;
-      const auto [c0, nc] = split_range(ws.batch, T, t);
-      forward_columns(ws, ws.arenas[t], c0, nc);
+      // The work is cut into T parts when the workspace is prepared; the team that runs it may be
+      // smaller (inside another parallel region it is one thread), so each thread takes every
+      // team-th part. The parts, and so the results, do not depend on the team.
+      const auto [me, team] = team_position();
+      for (int part = me; part < T; part += team) {
+        const auto [c0, nc] = split_range(ws.batch, T, part);
+        forward_columns(ws, ws.arenas[part], c0, nc);
+      }
     }
     return ws.a.back();
   }
@@ -203,34 +208,41 @@ class Mlp {
 #pragma omp parallel num_threads(T) if (T > 1)
 #endif
     {
-      const int t = T > 1 ? thread_id() : 0;
-      auto& arena = ws.arenas[t];
-      const auto [c0, nc] = split_range(ws.batch, T, t);
+      const auto [me, team] = team_position();
       for (Index l = num_layers() - 1; l >= 0; --l) {
         auto& dz = ws.dz[l];
         const Index out = sizes_[l + 1], in = sizes_[l];
-        activation_backward(l, ws, c0, nc, t, mode != ParamGrad::Skip);
-        if (mode != ParamGrad::Skip) {
-          if (T > 1) barrier();
-          const auto [r0, nr] = split_range(out, T, t);
-          const Matrix<S>& a_in = l == 0 ? ws.input : ws.a[l - 1];
-          S* gw = grads_.data() + offsets_[l];
-          arena.template gemm<Eigen::ColMajor, Eigen::RowMajor>(
-              nr, in, ws.batch, dz.data() + r0, out, a_in.data(), in, gw + r0, out,
-              mode == ParamGrad::Accumulate);
-          S* gb = gw + out * in;
-          for (Index i = r0; i < r0 + nr; ++i) {
-            S sum = mode == ParamGrad::Accumulate ? gb[i] : S(0);
-            for (int p = 0; p < T; ++p) sum += ws.db_part[l](i, p);
-            gb[i] = sum;
-          }
+        for (int part = me; part < T; part += team) {
+          const auto [c0, nc] = split_range(ws.batch, T, part);
+          activation_backward(l, ws, c0, nc, part, mode != ParamGrad::Skip);
         }
-        Matrix<S>* dst = l > 0 ? &ws.dz[l - 1] : d_in;
-        if (dst)
-          arena.template gemm<Eigen::RowMajor, Eigen::ColMajor>(
-              in, nc, out, params_.data() + offsets_[l], out, dz.data() + c0 * out, out,
-              dst->data() + c0 * in, in, false);
-        // Step (2) of the next layer reads all of db_part and dz rows, written in step (1).
+        if (mode != ParamGrad::Skip && team > 1) barrier();
+        for (int part = me; part < T; part += team) {
+          auto& arena = ws.arenas[part];
+          if (mode != ParamGrad::Skip) {
+            const auto [r0, nr] = split_range(out, T, part);
+            const Matrix<S>& a_in = l == 0 ? ws.input : ws.a[l - 1];
+            S* gw = grads_.data() + offsets_[l];
+            arena.template gemm<Eigen::ColMajor, Eigen::RowMajor>(
+                nr, in, ws.batch, dz.data() + r0, out, a_in.data(), in, gw + r0, out,
+                mode == ParamGrad::Accumulate);
+            S* gb = gw + out * in;
+            for (Index i = r0; i < r0 + nr; ++i) {
+              S sum = mode == ParamGrad::Accumulate ? gb[i] : S(0);
+              for (int p = 0; p < T; ++p) sum += ws.db_part[l](i, p);
+              gb[i] = sum;
+            }
+          }
+          const auto [c0, nc] = split_range(ws.batch, T, part);
+          Matrix<S>* dst = l > 0 ? &ws.dz[l - 1] : d_in;
+          if (dst)
+            arena.template gemm<Eigen::RowMajor, Eigen::ColMajor>(
+                in, nc, out, params_.data() + offsets_[l], out, dz.data() + c0 * out, out,
+                dst->data() + c0 * in, in, false);
+        }
+        // The next layer's step (1) reads only this thread's columns of dA, written just above,
+        // unless parts were shared out unevenly; then wait for everyone.
+        if (team > 1 && team != T) barrier();
       }
     }
   }
@@ -277,11 +289,12 @@ class Mlp {
   std::string describe() const { return describe(sizes_, hidden_, output_, extra_); }
 
  private:
-  static int thread_id() {
+  /// (this thread's index, team size) inside a parallel region; (0, 1) outside or without OpenMP.
+  static std::pair<int, int> team_position() {
 #if defined(_OPENMP)
-    return omp_get_thread_num();
+    return {omp_get_thread_num(), omp_get_num_threads()};
 #else
-    return 0;
+    return {0, 1};
 #endif
   }
   static void barrier() {

@@ -9,6 +9,7 @@
 // Every buffer is sized at construction for the configured batch: update() allocates nothing.
 #include <sdv/core/binary_io.hpp>
 #include <sdv/core/checks.hpp>
+#include <sdv/core/parallel.hpp>
 #include <sdv/core/rng.hpp>
 #include <sdv/data/transition_batch.hpp>
 #include <sdv/nn/adam.hpp>
@@ -104,8 +105,10 @@ class Sac {
       alpha_opt_.step(log_alpha_, log_alpha_grad_);
     }
     out.critic_loss = critic_loss_and_gradients(batch, rng, &out.q_mean);
-    for (int k = 0; k < 2; ++k) critic_opt_[k].step(critics_[k].params(), critics_[k].grads());
-    for (int k = 0; k < 2; ++k) nn::polyak_update<S>(targets_[k].params(), critics_[k].params(), cfg_.tau);
+    run_tasks(2, [&](int k) {
+      critic_opt_[k].step(critics_[k].params(), critics_[k].grads());
+      nn::polyak_update<S>(targets_[k].params(), critics_[k].params(), cfg_.tau);
+    });
     out.alpha = this->alpha();
     ++updates_;
     return out;
@@ -120,12 +123,12 @@ class Sac {
     const S alpha = static_cast<S>(this->alpha());
     actor_ws_.net.input = batch.obs;
     actor_.forward_prepared(actor_ws_, &rng);
-    for (int k = 0; k < 2; ++k) {
+    run_tasks(2, [&](int k) {
       auto& ws = pi_q_ws_[k];
       ws.input.topRows(O) = batch.obs;
       ws.input.bottomRows(A) = actor_ws_.action;
       critics_[k].forward_prepared(ws);
-    }
+    });
     double actor_loss = 0;
     for (Index j = 0; j < B; ++j) {
       const S q0 = pi_q_ws_[0].a.back()(0, j), q1 = pi_q_ws_[1].a.back()(0, j);
@@ -135,11 +138,8 @@ class Sac {
       actor_loss += static_cast<double>(alpha * actor_ws_.log_prob(j) - std::min(q0, q1));
       d_logp_(j) = alpha * inv_b;
     }
-    d_action_.setZero();
-    for (int k = 0; k < 2; ++k) {
-      critics_[k].backward_prepared(pi_q_ws_[k], nn::ParamGrad::Skip, &d_critic_in_);
-      d_action_ += d_critic_in_.bottomRows(A);
-    }
+    run_tasks(2, [&](int k) { critics_[k].backward_prepared(pi_q_ws_[k], nn::ParamGrad::Skip, &d_critic_in_[k]); });
+    d_action_ = d_critic_in_[0].bottomRows(A) + d_critic_in_[1].bottomRows(A);
     actor_.backward(actor_ws_, d_action_, d_logp_);
     return actor_loss / static_cast<double>(B);
   }
@@ -158,32 +158,34 @@ class Sac {
     const S new_alpha = static_cast<S>(this->alpha());
     next_ws_.net.input = batch.next_obs;
     actor_.forward_prepared(next_ws_, &rng);
-    for (int k = 0; k < 2; ++k) {
+    run_tasks(2, [&](int k) {
       auto& ws = target_ws_[k];
       ws.input.topRows(O) = batch.next_obs;
       ws.input.bottomRows(A) = next_ws_.action;
       targets_[k].forward_prepared(ws);
-    }
+    });
     const S gamma = static_cast<S>(cfg_.gamma);
     for (Index j = 0; j < B; ++j) {
       const S next_v = std::min(target_ws_[0].a.back()(0, j), target_ws_[1].a.back()(0, j)) -
                        new_alpha * next_ws_.log_prob(j);
       y_(j) = batch.reward(j) + gamma * (S(1) - batch.done(j)) * next_v;
     }
-    double critic_loss = 0, q_sum = 0;
-    for (int k = 0; k < 2; ++k) {
+    double loss_k[2] = {0, 0};
+    run_tasks(2, [&](int k) {
       auto& ws = q_ws_[k];
       ws.input.topRows(O) = batch.obs;
       ws.input.bottomRows(A) = batch.act;
       const Matrix<S>& q = critics_[k].forward_prepared(ws);
       for (Index j = 0; j < B; ++j) {
         const S diff = q(0, j) - y_(j);
-        critic_loss += static_cast<double>(diff * diff);
+        loss_k[k] += static_cast<double>(diff * diff);
         ws.dz.back()(0, j) = S(2) * diff * inv_b;
-        if (k == 0) q_sum += static_cast<double>(q(0, j));
       }
       critics_[k].backward_prepared(ws, nn::ParamGrad::Overwrite);
-    }
+    });
+    const double critic_loss = loss_k[0] + loss_k[1];
+    double q_sum = 0;
+    for (Index j = 0; j < B; ++j) q_sum += static_cast<double>(q_ws_[0].a.back()(0, j));
     if (q_mean) *q_mean = q_sum / static_cast<double>(B);
     return critic_loss / (2.0 * static_cast<double>(B));
   }
@@ -252,7 +254,7 @@ class Sac {
       targets_[k].prepare(target_ws_[k], B);
     }
     d_action_.resize(cfg_.act_dim, B);
-    d_critic_in_.resize(cfg_.obs_dim + cfg_.act_dim, B);
+    for (auto& d : d_critic_in_) d.resize(cfg_.obs_dim + cfg_.act_dim, B);
     d_logp_.resize(B);
     y_.resize(B);
   }
@@ -268,7 +270,8 @@ class Sac {
   // workspaces
   typename TanhGaussianActor<S>::Workspace actor_ws_, next_ws_, single_ws_;
   std::array<typename nn::Mlp<S>::Workspace, 2> q_ws_, pi_q_ws_, target_ws_;
-  Matrix<S> d_action_, d_critic_in_;
+  Matrix<S> d_action_;
+  std::array<Matrix<S>, 2> d_critic_in_;
   Vector<S> d_logp_, y_;
 };
 

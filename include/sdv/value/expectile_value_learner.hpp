@@ -11,6 +11,7 @@
 // V(s') is zeroed at terminal transitions unless `advantage_ignores_done` (the paper's formula).
 #include <sdv/core/binary_io.hpp>
 #include <sdv/core/error.hpp>
+#include <sdv/core/parallel.hpp>
 #include <sdv/data/transition_batch.hpp>
 #include <sdv/nn/adam.hpp>
 #include <sdv/nn/mlp.hpp>
@@ -90,10 +91,12 @@ class ExpectileValueLearner {
   ValueLosses update(const Batch& b) {
     ValueLosses out;
     out.v_loss = v_loss_and_gradients(b);
-    for (int k = 0; k < 2; ++k) v_opt_[k].step(v_[k].params(), v_[k].grads());
+    run_tasks(2, [&](int k) { v_opt_[k].step(v_[k].params(), v_[k].grads()); });
     out.q_loss = q_loss_and_gradients(b, &out.q_mean);
-    for (int k = 0; k < 2; ++k) q_opt_[k].step(q_[k].params(), q_[k].grads());
-    for (int k = 0; k < 2; ++k) nn::polyak_update<S>(q_target_[k].params(), q_[k].params(), cfg_.beta);
+    run_tasks(2, [&](int k) {
+      q_opt_[k].step(q_[k].params(), q_[k].grads());
+      nn::polyak_update<S>(q_target_[k].params(), q_[k].params(), cfg_.beta);
+    });
     out.v_mean = static_cast<double>(vs_min_.mean());
     return out;
   }
@@ -104,10 +107,10 @@ class ExpectileValueLearner {
     const Index B = b.size();
     const S tau = static_cast<S>(cfg_.expectile), inv_b = S(1) / static_cast<S>(B);
     min_head(q_target_, qt_ws_, b.obs, &b.act, qhat_);
-    for (int k = 0; k < 2; ++k) {
+    run_tasks(2, [&](int k) {
       v_ws_[k].input = b.obs;
       v_[k].forward_prepared(v_ws_[k]);
-    }
+    });
     double loss = 0;
     for (Index j = 0; j < B; ++j) {
       const S v0 = v_ws_[0].a.back()(0, j), v1 = v_ws_[1].a.back()(0, j);
@@ -126,7 +129,7 @@ class ExpectileValueLearner {
         }
       }
     }
-    for (int k = 0; k < 2; ++k) v_[k].backward_prepared(v_ws_[k], nn::ParamGrad::Overwrite);
+    run_tasks(2, [&](int k) { v_[k].backward_prepared(v_ws_[k], nn::ParamGrad::Overwrite); });
     return loss / static_cast<double>(B);
   }
 
@@ -136,8 +139,8 @@ class ExpectileValueLearner {
     const Index B = b.size();
     const S gamma = static_cast<S>(cfg_.gamma), inv_b = S(1) / static_cast<S>(B);
     min_head(v_, vn_ws_, b.next_obs, nullptr, v_next_);
-    double loss = 0, qsum = 0;
-    for (int k = 0; k < 2; ++k) {
+    double loss_k[2] = {0, 0};
+    run_tasks(2, [&](int k) {
       auto& ws = q_ws_[k];
       ws.input.topRows(cfg_.obs_dim) = b.obs;
       ws.input.bottomRows(cfg_.act_dim) = b.act;
@@ -145,12 +148,14 @@ class ExpectileValueLearner {
       for (Index j = 0; j < B; ++j) {
         const S target = b.reward(j) + gamma * (S(1) - b.done(j)) * v_next_(j);
         const S d = qv(0, j) - target;
-        loss += 0.5 * static_cast<double>(d * d);
+        loss_k[k] += 0.5 * static_cast<double>(d * d);
         ws.dz.back()(0, j) = d * inv_b;  // d/dQ of 0.5 * mean (Q - y)^2 summed over 2 heads' means
-        if (k == 0) qsum += static_cast<double>(qv(0, j));
       }
       q_[k].backward_prepared(ws, nn::ParamGrad::Overwrite);
-    }
+    });
+    const double loss = loss_k[0] + loss_k[1];
+    double qsum = 0;
+    for (Index j = 0; j < B; ++j) qsum += static_cast<double>(q_ws_[0].a.back()(0, j));
     if (q_mean) *q_mean = qsum / static_cast<double>(B);
     return loss / static_cast<double>(B);
   }
@@ -205,7 +210,7 @@ class ExpectileValueLearner {
   // out(j) = min over the two heads of net(x_j) (x = [obs; act] when act is given).
   void min_head(std::array<nn::Mlp<S>, 2>& nets, std::array<typename nn::Mlp<S>::Workspace, 2>& ws,
                 const Matrix<S>& obs, const Matrix<S>* act, Vector<S>& out) {
-    for (int k = 0; k < 2; ++k) {
+    run_tasks(2, [&](int k) {
       if (act) {
         ws[k].input.topRows(cfg_.obs_dim) = obs;
         ws[k].input.bottomRows(cfg_.act_dim) = *act;
@@ -213,7 +218,7 @@ class ExpectileValueLearner {
         ws[k].input = obs;
       }
       nets[k].forward_prepared(ws[k]);
-    }
+    });
     out = ws[0].a.back().row(0).cwiseMin(ws[1].a.back().row(0)).transpose();
   }
   void prepare(Index B) {

@@ -1,0 +1,38 @@
+#pragma once
+// Task parallelism for independent networks (twin critics, twin value heads, the transition and
+// guidance models): each task runs on its own thread and, inside it, single-threaded, so the
+// threads never wait on each other mid-computation. Without OpenMP, or with one thread, the tasks
+// run in order. Either way each task computes exactly what it would alone.
+#include <exception>
+
+#if defined(_OPENMP)
+#include <omp.h>
+#endif
+
+namespace sdv {
+
+/// Calls f(0) ... f(n-1), in parallel when more than one OpenMP thread is available.
+/// An exception from any task is rethrown after all tasks have finished.
+template <class F>
+void run_tasks(int n, F&& f) {
+#if defined(_OPENMP)
+  const int threads = omp_in_parallel() ? 1 : omp_get_max_threads();
+  if (threads > 1 && n > 1) {
+    std::exception_ptr error;
+#pragma omp parallel for num_threads(threads < n ? threads : n) schedule(static, 1)
+    for (int i = 0; i < n; ++i) {
+      try {
+        f(i);
+      } catch (...) {
+#pragma omp critical(sdv_run_tasks_error)
+        if (!error) error = std::current_exception();
+      }
+    }
+    if (error) std::rethrow_exception(error);
+    return;
+  }
+#endif
+  for (int i = 0; i < n; ++i) f(i);
+}
+
+}  // namespace sdv
