@@ -96,3 +96,46 @@ TEST(NoMalloc, SacUpdate) {
   }
   EXPECT_TRUE(sac.actor().net().params().allFinite());
 }
+
+#include <sdv/algo/model_trainer.hpp>
+#include <sdv/algo/rollout.hpp>
+
+TEST(NoMalloc, SdvModelStep) {
+  auto cfg = algo::make_config(17, 6, "hopper-medium");
+  cfg.value.batch_size = cfg.batch_size;
+  Rng rng(4);
+  algo::SdvModels<float> models(cfg.models, data::Normalizer<float>(17), rng);
+  algo::ModelTrainer<float> trainer(cfg, models, rng);
+  data::TransitionBatch<float> b;
+  b.resize(17, 6, cfg.batch_size);
+  b.obs.setRandom();
+  b.next_obs.setRandom();
+  b.act.setRandom();
+  b.reward.setRandom();
+  b.done.setZero();
+  trainer.step(b);
+  for (int i = 0; i < 2; ++i) {
+    NoMalloc guard;
+    trainer.step(b);
+  }
+  EXPECT_TRUE(models.transition.params().allFinite());
+}
+
+TEST(NoMalloc, Rollout) {
+  auto cfg = algo::make_config(17, 6, "hopper-medium");
+  Rng rng(5);
+  algo::SdvModels<float> models(cfg.models, data::Normalizer<float>(17), rng);
+  rl::TanhGaussianActor<float> actor(17, 6, 256, 2);
+  actor.net().init_pytorch_default(rng);
+  algo::LearnedMdp<float, envs::NeverTerminates> mdp(models, {}, {});
+  algo::Rollout<float, envs::NeverTerminates> rollout({.num_starts = 3000, .horizon = 2, .chunk = 1024}, mdp);
+  data::ReplayBuffer<float> starts(17, 6, 100), buffer(17, 6, 100000);
+  for (int i = 0; i < 100; ++i)
+    starts.add(Vector<float>::Random(17), Vector<float>::Zero(6), 0.0, Vector<float>::Random(17), 0.0);
+  rollout.run(actor, starts, buffer, rng);  // sizes the chunk workspaces
+  {
+    NoMalloc guard;
+    rollout.run(actor, starts, buffer, rng);
+  }
+  EXPECT_EQ(buffer.size(), 2 * 2 * 3000);
+}
