@@ -82,11 +82,9 @@ int main(int argc, char** argv) {
 
     // 1. The dataset: SAC's replay buffer up to the point where it reached the medium target.
     envs::Pendulum env;
-    data::CollectConfig cc;
+    data::CollectConfig cc = data::default_collect_config(env.name());
     cc.seed = dataset_seed;
-    cc.medium_target = 50.0;
-    cc.max_train_steps = 20000;
-    cc.n_steps = 1000;
+    cc.n_steps = 1000;  // only the replay buffer is kept
     std::printf("[%6.1fs] making the pendulum medium-replay dataset (SAC until score %.0f)\n", elapsed(), cc.medium_target);
     std::fflush(stdout);
     const auto sets = data::make_datasets(env, {"medium-replay"}, cc, [&](const data::CollectEvent& e) {

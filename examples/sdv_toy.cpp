@@ -28,8 +28,9 @@ struct ModelView {
   double t_next = 0, t_reward = 0, g_next = 0, shaped = 0, q = 0;
 };
 
+/// `r_lo`, `r_hi`: the dataset's (scaled) reward range, which rollouts clip model rewards to.
 template <class Env, class Term>
-ModelView model_at(algo::SdvPipeline<Env, Term>& run, double s, double a) {
+ModelView model_at(algo::SdvPipeline<Env, Term>& run, double s, double a, double r_lo, double r_hi) {
   auto& m = run.models();
   const double lambda = run.config().shaping.lambda;
   Matrix<float> x(2, 1);
@@ -45,7 +46,7 @@ ModelView model_at(algo::SdvPipeline<Env, Term>& run, double s, double a) {
   }
   ModelView v;
   // Eq. 4 on T's mean (rollouts use its sample unless --penalty-on-mean), in normalised units.
-  v.shaped = run.reward_scale().invert(static_cast<double>(tws.mean(1, 0)) -
+  v.shaped = run.reward_scale().invert(std::clamp(static_cast<double>(tws.mean(1, 0)), r_lo, r_hi) -
                                        lambda * std::abs(static_cast<double>(t_next(0, 0) - g_next(0, 0))));
   m.state_norm.denormalize(t_next);
   m.state_norm.denormalize(g_next);
@@ -64,7 +65,7 @@ struct Outcome {
   algo::Variant variant;
   std::uint64_t seed;
   double action, true_reward, model_reward, shaped, seconds;
-  double t_peak, shaped_peak;  // argmax over a 0.005 grid of T's reward mean and of the shaped mean
+  double t_peak, shaped_peak;  // argmax over a 0.005 grid of T's (unclipped) reward mean and of `shaped`
 };
 
 /// One character per column of `width` over [lo, hi]; later marks overwrite earlier ones.
@@ -82,14 +83,14 @@ using NearestDataAction = double (*)(double);
 
 template <class Env>
 void print_models(algo::SdvPipeline<Env, typename Env::Termination>& run, const Env& env, double policy_a,
-                  NearestDataAction nearest) {
+                  NearestDataAction nearest, double r_lo, double r_hi) {
   constexpr double lo = -0.6, hi = 1.2;
   constexpr int width = 46;
   std::printf("     a   true  T s'   T r    g s'  shaped  Q     %-*s\n", width,
               "o true mean, T transition mean, g guidance mean");
   for (int i = 0; i <= 40; ++i) {
     const double a = -1.0 + 0.05 * i;
-    const ModelView v = model_at(run, envs::kToyState, a);
+    const ModelView v = model_at(run, envs::kToyState, a, r_lo, r_hi);
     const double t = env.mean_next_state(a);
     const bool in_data = std::abs(nearest(a) - a) < 1e-9;
     const bool near_policy = std::abs(a - policy_a) <= 0.025;
@@ -98,7 +99,8 @@ void print_models(algo::SdvPipeline<Env, typename Env::Termination>& run, const 
                 strip(lo, hi, width, {{v.g_next, 'g'}, {t, 'o'}, {v.t_next, 'T'}}).c_str(),
                 near_policy ? " <- policy" : "");
   }
-  std::printf("       (* data action; plot spans s' in [%.1f, %.1f]; Q: SAC's first critic)\n", lo, hi);
+  std::printf("       (* data action; plot spans s' in [%.1f, %.1f]; shaped: T's reward clipped to the data's\n"
+              "        range minus lambda |T s' - g s'|; Q: SAC's first critic)\n", lo, hi);
 }
 
 template <class Env>
@@ -137,11 +139,13 @@ int run_task(const io::Cli& cli, const Env& env, const data::Dataset& ds, Neares
       obs(0) = envs::kToyState;
       Rng unused(0);  // deterministic actions draw nothing
       run.sac().act(obs, act, true, unused);
-      const ModelView v = model_at(run, envs::kToyState, act(0));
+      const double r_lo = run.reward_scale().apply(ds.rewards.minCoeff());
+      const double r_hi = run.reward_scale().apply(ds.rewards.maxCoeff());
+      const ModelView v = model_at(run, envs::kToyState, act(0), r_lo, r_hi);
       double t_peak = -1, shaped_peak = -1, t_best = -1e300, shaped_best = -1e300;
       for (int i = 0; i <= 400; ++i) {
         const double a = -1.0 + 0.005 * i;
-        const ModelView w = model_at(run, envs::kToyState, a);
+        const ModelView w = model_at(run, envs::kToyState, a, r_lo, r_hi);
         if (w.t_reward > t_best) t_best = w.t_reward, t_peak = a;
         if (w.shaped > shaped_best) shaped_best = w.shaped, shaped_peak = a;
       }
@@ -151,7 +155,7 @@ int run_task(const io::Cli& cli, const Env& env, const data::Dataset& ds, Neares
                   "(%.1fs)\n",
                   algo::to_string(variant), static_cast<unsigned long long>(seed), run.config().alpha,
                   run.config().shaping.lambda, act(0), env.mean_next_state(act(0)), v.t_reward, v.shaped, secs);
-      if (!quiet) print_models(run, env, act(0), nearest);
+      if (!quiet) print_models(run, env, act(0), nearest, r_lo, r_hi);
       std::fflush(stdout);
     }
   }

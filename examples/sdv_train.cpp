@@ -238,11 +238,7 @@ int train(const io::Cli& cli, Env env, Term term, bool resuming, const std::vect
 #endif
   } else {
     source = "generated " + env.name() + "-" + kind;
-    data::CollectConfig cc;
-    if (env.name() == "pendulum") {
-      cc.medium_target = 50.0;
-      cc.max_train_steps = 20000;
-    }
+    data::CollectConfig cc = data::default_collect_config(env.name());
     std::printf("[%7.1fs] generating %s\n", elapsed(), source.c_str());
     std::fflush(stdout);
     ds = data::make_datasets(env, {kind}, cc).front();

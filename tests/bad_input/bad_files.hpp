@@ -101,6 +101,8 @@ struct H5Item {
   std::size_t fixed_size = 0;
   bool attr_is_text = false;
   bool h5py_bool = false;  // Numeric: store as h5py's bool enum instead of file_type
+  bool deflate = false;    // Numeric: chunked and gzip-compressed (as h5py's compression="gzip")
+  bool first_chunk = false;  // Chunked: write the first chunk (zeros), leave the rest unwritten
 };
 
 using D4rlSpec = std::map<std::string, H5Item>;
@@ -185,7 +187,14 @@ inline bool write_spec(const std::string& path, const D4rlSpec& spec) {
         Handle sp = space_for(item.dims);
         const Handle b = item.h5py_bool ? data::h5::bool_type() : Handle();
         const hid_t type = item.h5py_bool ? b.get() : item.file_type;
-        Handle ds(H5Dcreate2(loc, key.c_str(), type, sp.get(), lcpl.get(), H5P_DEFAULT, H5P_DEFAULT), H5Dclose);
+        Handle dcpl(H5Pcreate(H5P_DATASET_CREATE), H5Pclose);
+        if (item.deflate && !item.dims.empty()) {
+          std::vector<hsize_t> chunk = item.dims;
+          chunk[0] = std::max<hsize_t>(1, std::min<hsize_t>(chunk[0], 8));
+          H5Pset_chunk(dcpl.get(), static_cast<int>(chunk.size()), chunk.data());
+          H5Pset_deflate(dcpl.get(), 9);
+        }
+        Handle ds(H5Dcreate2(loc, key.c_str(), type, sp.get(), lcpl.get(), dcpl.get(), H5P_DEFAULT), H5Dclose);
         ok = ok && ds && write_values(ds.get(), type, item.values);
         break;
       }
@@ -259,6 +268,17 @@ inline bool write_spec(const std::string& path, const D4rlSpec& spec) {
         Handle sp(H5Screate_simple(static_cast<int>(item.dims.size()), item.dims.data(), maxdims.data()), H5Sclose);
         Handle ds(H5Dcreate2(loc, key.c_str(), item.file_type, sp.get(), lcpl.get(), dcpl.get(), H5P_DEFAULT), H5Dclose);
         ok = ok && ds;
+        if (ok && item.first_chunk) {  // rows [0, 1024) of zeros: a little real storage
+          std::vector<hsize_t> start(item.dims.size(), 0), count = item.dims;
+          count[0] = 1024;
+          hsize_t n = 1;
+          for (hsize_t c : count) n *= c;
+          std::vector<double> zeros(n, 0.0);
+          Handle fs(H5Dget_space(ds.get()), H5Sclose);
+          H5Sselect_hyperslab(fs.get(), H5S_SELECT_SET, start.data(), nullptr, count.data(), nullptr);
+          Handle ms(H5Screate_simple(static_cast<int>(count.size()), count.data(), nullptr), H5Sclose);
+          ok = H5Dwrite(ds.get(), H5T_NATIVE_DOUBLE, ms.get(), fs.get(), H5P_DEFAULT, zeros.data()) >= 0;
+        }
         break;
       }
       case H5Item::As::NullSpace: {
@@ -416,6 +436,18 @@ inline std::vector<D4rlCase> d4rl_cases(const std::string& dir) {
                    s[k] = kind_only(As::Chunked, {hsize_t(1) << 38}, H5T_STD_U8LE);
                  }, std::string("'") + k + "'"});
   }
+  for (const char* k : {"observations", "actions", "next_observations"}) {
+    c.push_back({std::string("chunked-huge-one-chunk-written-") + k, [k](D4rlSpec& s) {
+                   H5Item i = kind_only(As::Chunked, {hsize_t(1) << 36, 3});
+                   i.first_chunk = true;
+                   s[k] = i;
+                 }, std::string("'") + k + "'"});
+  }
+  c.push_back({"chunked-2^24-rows-one-chunk-written-rewards", [](D4rlSpec& s) {
+                 H5Item i = kind_only(As::Chunked, {hsize_t(1) << 24});
+                 i.first_chunk = true;
+                 s["rewards"] = i;
+               }, "'rewards'"});
   c.push_back({"unallocated-observations-2^28", [](D4rlSpec& s) {
                  s["observations"] = kind_only(As::Unallocated, {hsize_t(1) << 28, 3});
                }, "'observations'"});
@@ -498,6 +530,10 @@ inline std::vector<std::pair<std::string, D4rlSpec>> good_d4rl_specs() {
   bools["terminals"].h5py_bool = true;
   bools["timeouts"].h5py_bool = true;
   g.emplace_back("good-bool-flags", bools);
+  D4rlSpec gz = good_spec(200);  // compressed as h5py's compression="gzip" writes
+  for (const char* k : {"observations", "actions", "rewards", "terminals", "timeouts", "next_observations"})
+    gz[k].deflate = true;
+  g.emplace_back("good-gzip-chunked", gz);
   D4rlSpec ints = good_spec();
   ints["observations"].file_type = H5T_STD_I64LE;
   ints["rewards"] = numeric({24, 1}, std::vector<double>(24, -1.0));

@@ -307,6 +307,22 @@ TrainedCollection collect_trained(const Env& env, double target_score, const std
   return out;
 }
 
+/// Collection settings that suit a built-in environment (sdv_make_dataset's defaults), so every
+/// program makes the same dataset from the same seed. Unknown names get the D4RL-style defaults.
+inline CollectConfig default_collect_config(const std::string& env_name) {
+  CollectConfig c;
+  if (env_name == "pendulum") {
+    // 50 (halfway to expert) is a policy that swings up only some of the time; Pendulum improves
+    // within a few hundred steps, so it is evaluated every 100.
+    c.n_steps = 50000;
+    c.medium_target = 50.0;
+    c.expert_target = 95.0;
+    c.max_train_steps = 30000;
+    c.online.eval_every = 100;
+  }
+  return c;
+}
+
 /// The kinds make_datasets knows, in the order it makes them.
 inline const std::vector<std::string>& dataset_kinds() {
   static const std::vector<std::string> kinds = {"random", "medium", "medium-replay", "expert",
