@@ -48,9 +48,10 @@ if(SDV_BUILD_TESTS OR SDV_BUILD_EXAMPLES OR SDV_BUILD_BENCHMARKS)
   # Private settings for sdv's own executables only.
   add_library(sdv_project_options INTERFACE)
   target_link_libraries(sdv_project_options INTERFACE sdv::sdv)
-  # GCC 12 warns spuriously inside its own AVX-512 intrinsics headers when Eigen uses them.
+  # GCC 12 warns spuriously inside its own AVX-512 intrinsics headers when Eigen uses them, and
+  # about std::string copies (-Wrestrict, GCC bug 105329).
   target_compile_options(sdv_project_options INTERFACE -Wall -Wextra
-    $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)
+    $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized -Wno-restrict>)
   if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
     set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
   endif()
