@@ -159,10 +159,14 @@ inline D4rlSpec good_spec(int rows = 24, int obs_dim = 3, int act_dim = 1, bool 
 }
 
 /// Writes `spec` to `path`; returns false (and leaves what was written) if HDF5 refused.
-inline bool write_spec(const std::string& path, const D4rlSpec& spec) {
+/// `userblock` > 0 (512, 1024, ...) puts that many bytes before the HDF5 data, as tools that
+/// prepend a header do: every address in the file is then relative to it.
+inline bool write_spec(const std::string& path, const D4rlSpec& spec, hsize_t userblock = 0) {
   using data::h5::Handle;
   data::h5::QuietErrors quiet;
-  Handle f(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose);
+  Handle fcpl(H5Pcreate(H5P_FILE_CREATE), H5Pclose);
+  if (userblock) H5Pset_userblock(fcpl.get(), userblock);
+  Handle f(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, fcpl.get(), H5P_DEFAULT), H5Fclose);
   if (!f) return false;
   Handle lcpl(H5Pcreate(H5P_LINK_CREATE), H5Pclose);
   H5Pset_create_intermediate_group(lcpl.get(), 1);
@@ -530,7 +534,7 @@ inline std::vector<std::pair<std::string, D4rlSpec>> good_d4rl_specs() {
   bools["terminals"].h5py_bool = true;
   bools["timeouts"].h5py_bool = true;
   g.emplace_back("good-bool-flags", bools);
-  D4rlSpec gz = good_spec(200);  // compressed as h5py's compression="gzip" writes
+  D4rlSpec gz = good_spec(64);  // compressed as h5py's compression="gzip" writes
   for (const char* k : {"observations", "actions", "rewards", "terminals", "timeouts", "next_observations"})
     gz[k].deflate = true;
   g.emplace_back("good-gzip-chunked", gz);
@@ -542,6 +546,17 @@ inline std::vector<std::pair<std::string, D4rlSpec>> good_d4rl_specs() {
   ints.erase("metadata/seed");
   ints.erase("metadata/behavior_score");
   g.emplace_back("good-int-obs-no-metadata", ints);
+  D4rlSpec attrs = good_spec(24, 3, 1, false);  // metadata as attributes of the group, vlen string
+  attrs.erase("metadata/env");
+  attrs.erase("metadata/seed");
+  H5Item env = kind_only(H5Item::As::Attribute);
+  env.attr_is_text = true;
+  env.text = "walker2d-medium-v2";
+  attrs["metadata/env"] = env;
+  H5Item seed = kind_only(H5Item::As::Attribute, {}, H5T_STD_I64LE);
+  seed.values = {3};
+  attrs["metadata/seed"] = seed;
+  g.emplace_back("good-attribute-metadata", attrs);
   return g;
 }
 

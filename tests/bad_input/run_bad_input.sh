@@ -34,8 +34,13 @@ fail() {
 }
 
 # reject NAME EXPECT ABSENT PROGRAM ARGS...
-#   EXPECT: text stderr must contain (fixed string); ABSENT: a path that must not exist after
-#   the run ("" for none).
+#   EXPECT: text stderr must contain (fixed strings; several separated by TABs must all appear);
+#   ABSENT: a path that must not exist after the run ("" for none).
+# Written to fork little (bash matching, $EPOCHREALTIME): it runs about a thousand times.
+crash_re='Sanitizer|runtime error:|terminate called|Segmentation fault|std::bad_alloc|filesystem error'
+work_re='generating|training step|models +[0-9]+/|epoch +[0-9]+/|collected|(^|'$'\n'')step '
+usecs() { local t=${EPOCHREALTIME/[.,]/}; echo $((10#$t)); }
+tail600() { local m=$1; (( ${#m} > 600 )) && m=${m: -600}; printf '%s' "$m"; }
 reject() {
   local name=$1 expect=$2 absent=$3 prog=$4
   shift 4
@@ -47,31 +52,28 @@ reject() {
   cases=$((cases + 1))
   per_program[$prog]=$(( ${per_program[$prog]:-0} + 1 ))
   local out="$work/runs/$cases.out" err="$work/runs/$cases.err"
-  local t0=$EPOCHREALTIME
+  local t0 t1
+  t0=$(usecs)
   timeout 60 "$exe" "$@" >"$out" 2>"$err" </dev/null
   local rc=$?
-  local secs
-  secs=$(awk -v a="$t0" -v b="$EPOCHREALTIME" 'BEGIN { printf "%.2f", b - a }')
-  local label="$prog $name"
+  t1=$(usecs)
+  local ms=$(( (t1 - t0) / 1000 )) label="$prog $name" msg stdout_text needle
+  msg=$(<"$err")
   if [[ $rc -eq 124 ]]; then fail "$label" "timed out after 60 s"; return; fi
-  if [[ $rc -gt 128 ]]; then fail "$label" "killed by signal $((rc - 128)): $(tail -c 600 "$err")"; return; fi
-  if [[ $rc -ne 2 ]]; then fail "$label" "exit code $rc, expected 2; stderr: $(tail -c 600 "$err")"; return; fi
-  if [[ ! -s $err ]]; then fail "$label" "no message on stderr"; return; fi
-  if [[ -n $expect ]] && ! grep -qF -- "$expect" "$err"; then
-    fail "$label" "message does not contain '$expect': $(tail -c 600 "$err")"
-  fi
-  if grep -qE 'Sanitizer|runtime error:|terminate called|Segmentation fault|std::bad_alloc|filesystem error' "$err"; then
-    fail "$label" "crash-like or unhandled error on stderr: $(tail -c 600 "$err")"
-  fi
-  if grep -qE 'generating|training step|models +[0-9]+/|epoch +[0-9]+/|collected|^step ' "$out"; then
-    fail "$label" "work started before the input was rejected: $(head -c 300 "$out")"
-  fi
-  if awk -v s="$secs" -v m="$max_seconds" 'BEGIN { exit !(s > m) }'; then
-    fail "$label" "took ${secs}s to reject (limit ${max_seconds}s): checked after work started?"
-  fi
-  if [[ -n $absent && -e $absent ]]; then
-    fail "$label" "left output behind: $absent"
-  fi
+  if [[ $rc -gt 128 ]]; then fail "$label" "killed by signal $((rc - 128)): $(tail600 "$msg")"; return; fi
+  if [[ $rc -ne 2 ]]; then fail "$label" "exit code $rc, expected 2; stderr: $(tail600 "$msg")"; return; fi
+  if [[ -z $msg ]]; then fail "$label" "no message on stderr"; return; fi
+  local IFS=$'\t'
+  for needle in $expect; do
+    [[ $msg == *"$needle"* ]] || fail "$label" "message does not contain '$needle': $(tail600 "$msg")"
+  done
+  unset IFS
+  if [[ $msg =~ $crash_re ]]; then fail "$label" "crash-like or unhandled error on stderr: $(tail600 "$msg")"; fi
+  stdout_text=$(<"$out")
+  if [[ $stdout_text =~ $work_re ]]; then fail "$label" "work started before the input was rejected: ${stdout_text:0:300}"; fi
+  if (( ms > max_seconds * 1000 )); then fail "$label" "took ${ms} ms to reject (limit ${max_seconds} s): checked after work started?"; fi
+  if [[ -n $absent && -e $absent ]]; then fail "$label" "left output behind: $absent"; fi
+  rm -f "$out" "$err"
 }
 
 # accept NAME PROGRAM ARGS...: a control that must exit 0.
@@ -214,6 +216,7 @@ reject "--resume, args.txt names another --out" "another output directory" "$F/e
 reject "--resume, args.txt has an unknown flag" "--bogus" "" $T --resume "$F/resume_bad_flag"
 reject "--resume, args.txt has a bad value" "--lambda" "" $T --resume "$F/resume_bad_value"
 reject "--resume missing value" "--resume" "" $T --resume
+o=$(fresh); reject "--dataset missing value" "--dataset" "$o" $T --out "$o" --dataset
 o=$(fresh); reject "--dataset missing file" "$F/absent.hdf5" "$o" $T --out "$o" --dataset "$F/absent.hdf5"
 o=$(fresh); reject "--dataset empty file" "$F/empty.hdf5" "$o" $T --out "$o" --dataset "$F/empty.hdf5"
 o=$(fresh); reject "--dataset directory" "$F/a_directory.hdf5" "$o" $T --out "$o" --dataset "$F/a_directory.hdf5"
@@ -222,10 +225,7 @@ o=$(fresh); reject "--dataset /dev/null" "/dev/null" "$o" $T --out "$o" --datase
 if [[ $have_hdf5 -eq 1 ]]; then
   # Every malformed file, through sdv_train and sdv_dataset_info.
   while IFS=$'\t' read -r name path expect; do
-    o=$(fresh); reject "--dataset $name" "$path" "$o" $T --out "$o" --dataset "$path"
-    if [[ -n $expect ]]; then
-      o=$(fresh); reject "--dataset $name (key)" "$expect" "$o" $T --out "$o" --dataset "$path"
-    fi
+    o=$(fresh); reject "--dataset $name" "$path"$'\t'"$expect" "$o" $T --out "$o" --dataset "$path"
   done <"$F/cases.tsv"
   o=$(fresh); reject "dataset obs 5/act 2 for pendulum" "dimensions disagree" "$o" $T --out "$o" --dataset "$F/good-obs5-act2.hdf5"
   o=$(fresh); reject "pendulum dataset for toy-discrete" "dimensions disagree" "$o" $T --out "$o" \
@@ -260,6 +260,7 @@ choice $M --out kind "kind"
 for k in "random,,medium" "random," "medium,expert,bogus" "ALL"; do
   o=$(fresh); reject "--kind '$k'" "kind" "$o" $M --out "$o" --kind "$k"
 done
+reject "--out missing value" "--out" "" $M --kind random --out
 reject "--out under /proc" "/proc/sdv_mk" "/proc/sdv_mk" $M --out /proc/sdv_mk --kind random --steps 200
 reject "--out /proc (exists, unwritable)" "/proc" "" $M --out /proc --kind random --steps 200
 reject "--out under a file" "/dev/null/x" "" $M --out /dev/null/x --kind random --steps 200
@@ -289,6 +290,7 @@ o=$(fresh); reject "--save-policy is a directory" "--save-policy" "$o" $S --csv 
 o=$(fresh); reject "--save-policy in /proc" "--save-policy" "$o" $S --csv "$o" --save-policy /proc/p.bin
 o=$(fresh); reject "--save-policy under a file" "--save-policy" "$o" $S --csv "$o" --save-policy /dev/null/p.bin
 o=$(fresh); reject "--csv missing value" "--csv" "$o" $S --save-policy "$o" --csv
+o=$(fresh); reject "--save-policy missing value" "--save-policy" "$o" $S --csv "$o" --save-policy
 
 # ---- sdv_quickstart ----------------------------------------------------------------------------
 Q=sdv_quickstart
@@ -302,6 +304,7 @@ reject "--out under /proc" "/proc/sdv_q" "/proc/sdv_q" $Q --out /proc/sdv_q
 reject "--out /proc (exists, unwritable)" "/proc" "" $Q --out /proc
 reject "--out under a file" "/dev/null/x" "" $Q --out /dev/null/x
 reject "--out empty" "--out" "" $Q --out ""
+reject "--out missing value" "--out" "" $Q --out
 
 # ---- sdv_toy -----------------------------------------------------------------------------------
 Y=sdv_toy
@@ -340,11 +343,8 @@ reject "/dev/null" "/dev/null" "" $I /dev/null
 reject "long path" "$F/xxxx" "" $I "$F/$long_value"
 if [[ $have_hdf5 -eq 1 ]]; then
   while IFS=$'\t' read -r name path expect; do
-    reject "$name" "$path" "" $I "$path"
-    if [[ -n $expect ]]; then reject "$name (key)" "$expect" "" $I "$path"; fi
-    # --json must not print a report for a file it could not load (the only exception: a file
-    # that loads but fails validation gets its report, and still exit 2).
-    reject "$name --json" "$path" "" $I --json "$path"
+    reject "$name" "$path"$'\t'"$expect" "" $I "$path"
+    reject "$name --json" "$path"$'\t'"$expect" "" $I --json "$path"
   done <"$F/cases.tsv"
 fi
 

@@ -4,6 +4,11 @@
 // key), never another exception, a crash, a hang or a huge allocation; objects that fail to
 // load stay unchanged. The number of cases is printed at the end ("bad-input loader cases: N").
 #include "bad_files.hpp"
+#if __has_include(<sdv/io/checkpoint.hpp>)
+#include "tiny_pipeline.hpp"
+
+#include <sdv/io/checkpoint.hpp>
+#endif
 
 #include <sdv/core/binary_io.hpp>
 #include <sdv/core/error.hpp>
@@ -471,11 +476,117 @@ TEST(BadBinaryReader, DeclaredSizesAndBounds) {
     r.get<std::uint8_t>("x");
     r.get<std::uint8_t>("past");  // the checksum is not data
   }, "'past'", "read into checksum");
+  // Found by fuzzing: a dimension >= 2^63 beside a zero one (no data, but a negative Eigen size),
+  // and the empty matrix whose data pointer is null (memcpy(nullptr, p, 0) is undefined).
+  for (auto [r, c] : std::vector<std::pair<std::uint64_t, std::uint64_t>>{
+           {std::uint64_t(1) << 63, 0}, {0, std::uint64_t(1) << 63}, {~std::uint64_t(0), 0}, {0, ~std::uint64_t(0)}})
+    expect([&] { reader(u64(r) + u64(c)).get_matrix<float>("m"); }, "implausible shape",
+           "matrix " + std::to_string(r) + "x" + std::to_string(c));
+  ++g_cases;
+  EXPECT_EQ(reader(u64(0) + u64(0)).get_matrix<float>("e").size(), 0);
+  ++g_cases;
+  EXPECT_EQ(reader(u64(0) + u64(5)).get_matrix<double>("e").cols(), 5);
   // Within bounds everything still works.
   auto ok = reader(u64(3) + "abc" + u64(1) + u64(2) + f64(1) + f64(2));
   EXPECT_EQ(ok.get_string("s"), "abc");
   EXPECT_EQ(ok.get_matrix<double>("m", 1, 2)(0, 1), 2.0);
 }
+
+// --- checkpoints (include/sdv/io/checkpoint.hpp, when it is there) ------------------------------
+#if __has_include(<sdv/io/checkpoint.hpp>)
+
+TEST(BadCheckpointFiles, TruncatedChangedForeignAndFieldValues) {
+  TempDir dir("ckpt");
+  using bad_input::TinyPipeline;
+  const data::Dataset ds = bad_input::tiny_pendulum_data();
+  const algo::SdvConfig cfg = bad_input::tiny_config();
+  TinyPipeline run(cfg, ds, envs::Pendulum(), envs::Pendulum::termination());
+  run.train_models();
+  run.train_policy();  // the checkpoint then holds the model buffer and evaluations too
+  const std::string good = dir.file("checkpoint.bin");
+  io::save_checkpoint(good, run);
+  TinyPipeline probe(cfg, ds, envs::Pendulum(), envs::Pendulum::termination());
+  auto load = [&](const std::string& p) { io::load_checkpoint(p, probe); };
+  ASSERT_NO_THROW(load(good));
+  EXPECT_EQ(probe.epochs_done(), cfg.epochs);
+  const std::string bytes = bad_input::read_bytes(good);
+  const std::string p = dir.file("bad.bin");
+  for (std::size_t n : bad_input::truncation_lengths(bytes.size(), 41)) {
+    bad_input::write_bytes(p, bytes.substr(0, n));
+    expect_io_error([&] { load(p); }, p, "", "checkpoint truncated to " + std::to_string(n));
+  }
+  for (std::size_t i = 0; i < bytes.size(); i += 13) {
+    std::string b = bytes;
+    b[i] = static_cast<char>(b[i] ^ 0x10);
+    bad_input::write_bytes(p, b);
+    expect_io_error([&] { load(p); }, p, "checksum", "checkpoint byte " + std::to_string(i) + " flipped");
+  }
+  // Changed bytes with the checksum fixed reach every reader inside the checkpoint.
+  for (std::size_t i = 0; i + 8 < bytes.size(); i += 3) {
+    std::string b = bytes;
+    b[i] = static_cast<char>(b[i] ^ 0xFF);
+    bad_input::write_bytes(p, bad_input::fix_checksum(b));
+    load_or_io_error([&] { load(p); }, "checkpoint byte " + std::to_string(i) + " ^ 0xff, checksum fixed");
+  }
+  // Header and field values (magic 8, version 4, fingerprint 8, model steps 8, epochs 8, RNGs).
+  const std::string body = bytes.substr(0, bytes.size() - 8);
+  auto with = [&](std::size_t off, const std::string& repl) {
+    std::string b = body;
+    b.replace(off, repl.size(), repl);
+    return bad_input::with_checksum(b);
+  };
+  auto check = [&](const std::string& b, const std::string& expect, const std::string& label) {
+    bad_input::write_bytes(p, b);
+    expect_io_error([&] { load(p); }, p, expect, label);
+  };
+  check(with(0, "SDVPARAM"), "not an sdv checkpoint", "parameter-file magic");
+  check(with(0, std::string(8, '\0')), "not an sdv checkpoint", "zero magic");
+  for (std::uint32_t v : {0u, 2u, 0xFFFFFFFFu}) check(with(8, u32(v)), "version", "version " + std::to_string(v));
+  check(with(12, u64(0)), "another dataset", "fingerprint 0");
+  auto i64 = [](std::int64_t v) { return std::string(reinterpret_cast<const char*>(&v), 8); };
+  for (std::int64_t m : {std::int64_t(-1), std::int64_t(cfg.model_steps + 1), std::numeric_limits<std::int64_t>::min()})
+    check(with(20, i64(m)), "counters", "model steps " + std::to_string(m));
+  for (std::int64_t e : {std::int64_t(-1), std::int64_t(cfg.epochs + 1), std::numeric_limits<std::int64_t>::max()})
+    check(with(28, i64(e)), "counters", "epochs " + std::to_string(e));
+  for (int g = 0; g < 5; ++g) check(with(36 + 41 * g, std::string(32, '\0')), "RNG", "RNG " + std::to_string(g) + " all zero");
+  check(bad_input::with_checksum(body + "x"), "trailing", "trailing byte");
+  check(bad_input::with_checksum(body.substr(0, 12)), "checkpoint.fingerprint", "header only");
+  for (std::size_t n : {0, 1, 8, 100, 5000}) {
+    check(bad_input::garbage(n, n + 9), "", "garbage " + std::to_string(n));
+    check(bad_input::with_checksum(body.substr(0, 12) + bad_input::garbage(n, n + 10)), "", "header + garbage " + std::to_string(n));
+  }
+  // Checkpoints of another dataset, another seed and another configuration.
+  {
+    TinyPipeline other(cfg, bad_input::tiny_pendulum_data(64, 0.5), envs::Pendulum(), envs::Pendulum::termination());
+    io::save_checkpoint(p, other);
+    expect_io_error([&] { load(p); }, p, "another dataset", "other dataset's checkpoint");
+    TinyPipeline seed1(bad_input::tiny_config(1), ds, envs::Pendulum(), envs::Pendulum::termination());
+    io::save_checkpoint(p, seed1);
+    expect_io_error([&] { load(p); }, p, "another dataset", "other seed's checkpoint");
+    algo::SdvConfig wide = cfg;
+    wide.models.transition_width = 9;
+    TinyPipeline w(wide, ds, envs::Pendulum(), envs::Pendulum::termination());
+    io::save_checkpoint(p, w);
+    expect_io_error([&] { load(p); }, p, "architecture", "wider transition model's checkpoint");
+    algo::SdvConfig plain = cfg;
+    plain.apply_variant(algo::Variant::SdvN);  // no value functions
+    TinyPipeline n(plain, ds, envs::Pendulum(), envs::Pendulum::termination());
+    io::save_checkpoint(p, n);
+    expect_io_error([&] { load(p); }, p, "", "SDV-n checkpoint into SDV");
+  }
+  // A parameter file, and paths that are not files.
+  nn::save_parameters(p, run.sac().actor(), "tanh_gaussian_actor");
+  expect_io_error([&] { load(p); }, p, "not an sdv checkpoint", "parameter file");
+  expect_io_error([&] { load(dir.file("absent.bin")); }, dir.file("absent.bin"), "cannot open", "missing");
+  expect_io_error([&] { load(dir.str()); }, dir.str(), "directory", "directory");
+  expect_io_error([&] { load("/dev/zero"); }, "/dev/zero", "not a regular file", "/dev/zero");
+  bad_input::write_bytes(p, "");
+  expect_io_error([&] { load(p); }, p, "", "empty");
+  // After all that, the good checkpoint still loads into the same object.
+  EXPECT_NO_THROW(load(good));
+}
+
+#endif  // checkpoint.hpp
 
 // --- D4RL HDF5 ---------------------------------------------------------------------------------
 #if defined(SDV_WITH_HDF5)
@@ -488,6 +599,19 @@ TEST(BadD4rlFiles, OneFlawPerFile) {
     const std::string p = dir.file(name + ".hdf5");
     ASSERT_TRUE(bad_input::write_spec(p, spec)) << name;
     EXPECT_NO_THROW(data::load_d4rl_hdf5(p)) << name;
+  }
+  // Metadata strings are read from the file's bytes (not through HDF5's vlen conversion): that
+  // must give what HDF5 gives, with and without a user block before the HDF5 data.
+  for (hsize_t ub : {hsize_t(0), hsize_t(512), hsize_t(4096)}) {
+    bad_input::D4rlSpec spec = bad_input::good_spec();
+    spec["metadata/env"] = bad_input::text_item("hopper-medium-v2 \xc3\xa9");
+    spec["metadata/kind"] = bad_input::text_item("");
+    const std::string p = dir.file("userblock" + std::to_string(ub) + ".hdf5");
+    ASSERT_TRUE(bad_input::write_spec(p, spec, ub));
+    const data::Dataset d = data::load_d4rl_hdf5(p);
+    EXPECT_EQ(d.metadata.env, "hopper-medium-v2 \xc3\xa9") << "user block " << ub;
+    EXPECT_EQ(d.metadata.kind, "") << "user block " << ub;
+    EXPECT_EQ(d.metadata.seed, 7u);
   }
   const auto cases = bad_input::d4rl_cases(dir.str());
   EXPECT_GE(cases.size(), 90u);

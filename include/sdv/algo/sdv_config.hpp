@@ -155,9 +155,9 @@ inline SdvConfig make_config(Index obs_dim, Index act_dim, const std::string& pr
       // normalising would divide by the 1e-3 floor and blow next states up a thousandfold.
       // The budget matters for what the toy shows (measured on toy-discrete, seeds 0-9): with
       // these 3000 model steps SDV ends within 0.05 of the best data action in 8 of 10 seeds and
-      // SDV-n, following its transition model's smooth peak left of that action, gets a lower
-      // true reward in 9 of 10; trained to 10 000 steps, SDV's weighted model converges to the
-      // same shape (shifted up) and SDV drifts as SDV-n does. 15 epochs let SAC converge.
+      // SDV-n, following its transition model's smooth peak left of that action, earns less in
+      // 8 of 10; trained to 10 000 steps, SDV's weighted model converges to the same shape
+      // (shifted up) and SDV drifts as SDV-n does. 15 epochs let SAC converge.
       c.normalize_states = false;
       c.models.transition_width = c.models.guidance_width = 64;
       c.value.width = c.sac.actor_width = c.sac.critic_width = 64;

@@ -11,6 +11,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <string>
 #include <string_view>
 #include <type_traits>
@@ -132,6 +133,7 @@ class BinaryReader {
   }
   void get_bytes(void* p, std::size_t n, const char* field) {
     need(n, field);
+    if (n == 0) return;  // an empty matrix has no storage: memcpy(nullptr, ..., 0) is undefined
     std::memcpy(p, buf_.data() + pos_, n);
     pos_ += n;
   }
@@ -150,6 +152,12 @@ class BinaryReader {
         (expect_cols >= 0 && c != static_cast<std::uint64_t>(expect_cols)))
       throw IoError(std::string("wrong shape of ") + field, name_,
                     shape_of(expect_rows, expect_cols), to_text(r) + "x" + to_text(c));
+    // Each dimension must fit Eigen's Index (a 2^63 x 0 matrix holds no data but would become
+    // a negative size), and the data must fit in what is left.
+    constexpr auto kMaxDim = static_cast<std::uint64_t>(std::numeric_limits<Index>::max());
+    if (r > kMaxDim || c > kMaxDim)
+      throw IoError(std::string("implausible shape of ") + field, name_, "dimensions < 2^63",
+                    to_text(r) + "x" + to_text(c));
     if (c != 0 && r > (remaining() / sizeof(S)) / c)
       throw IoError(std::string("truncated or corrupt ") + field, name_,
                     to_text(r) + "x" + to_text(c) + " values", to_text(remaining()) + " bytes left");

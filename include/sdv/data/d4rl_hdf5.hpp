@@ -204,6 +204,17 @@ inline Array read_numeric(hid_t file, const std::string& path, const std::string
     if (stored == 0)
       throw IoError("dataset '" + key + "' declares " + dims_text(a.dims) + " values but holds no data", path,
                     "data stored in the file", "no storage allocated");
+    // Chunk sizes come from the chunk index; HDF5 allocates each chunk's stated size to read it.
+    if (stored > file_size)
+      throw IoError("dataset '" + key + "' claims more stored bytes than the file has (corrupt chunk index?)", path,
+                    "at most " + to_text(file_size) + " bytes", to_text(stored) + " bytes");
+    // Compact and contiguous data are stored uncompressed: their size is the shape's, exactly.
+    // (HDF5 1.10 copies what the shape says out of a compact buffer of the size the layout
+    // message says: a mismatch reads past the buffer.)
+    const H5D_layout_t layout = dcpl ? H5Pget_layout(dcpl.get()) : H5D_LAYOUT_ERROR;
+    if ((layout == H5D_COMPACT || layout == H5D_CONTIGUOUS) && stored != count * elem)
+      throw IoError("dataset '" + key + "' stores a different number of bytes than its shape needs (corrupt header?)",
+                    path, to_text(count * elem) + " bytes for " + dims_text(a.dims), to_text(stored) + " bytes");
     constexpr hsize_t kMaxExpansion = 1100;
     const hsize_t backing = std::min(stored, file_size);
     if (count > kMaxExpansion * backing / elem)
@@ -211,6 +222,27 @@ inline Array read_numeric(hid_t file, const std::string& path, const std::string
                     "at most " + to_text(kMaxExpansion * backing / elem) + " values for " + to_text(backing) +
                         " stored bytes",
                     dims_text(a.dims));
+    // Chunks: HDF5 1.10 trusts the chunk shape (a chunk wider than a fixed dimension makes it copy
+    // past its chunk buffer) and allocates a whole chunk per read: check both.
+    if (layout == H5D_CHUNKED) {
+      std::vector<hsize_t> chunk(a.dims.size(), 0), maxdims(a.dims.size(), 0);
+      H5Sget_simple_extent_dims(space.get(), nullptr, maxdims.data());
+      if (H5Pget_chunk(dcpl.get(), rank, chunk.data()) != rank)
+        throw IoError("dataset '" + key + "' has a chunk shape of another rank (corrupt header?)", path,
+                      "rank " + to_text(rank), "another rank");
+      const hsize_t limit = std::max<hsize_t>(hsize_t(1) << 26, kMaxExpansion * backing);
+      hsize_t chunk_bytes = elem;
+      for (int i = 0; i < rank; ++i) {
+        const auto k = static_cast<std::size_t>(i);
+        if (chunk[k] == 0 || (maxdims[k] != H5S_UNLIMITED && chunk[k] > maxdims[k]))
+          throw IoError("dataset '" + key + "' has an impossible chunk shape (corrupt header?)", path,
+                        "chunk dimensions within " + dims_text(maxdims), dims_text(chunk));
+        if (chunk[k] > limit / chunk_bytes)
+          throw IoError("dataset '" + key + "' has implausibly large chunks (corrupt header?)", path,
+                        "chunks of at most " + to_text(limit) + " bytes", dims_text(chunk));
+        chunk_bytes *= chunk[k];
+      }
+    }
   }
   a.values.resize(static_cast<std::size_t>(count));
   if (count > 0 &&
@@ -243,6 +275,17 @@ class Scalar {
   Handle space() const { return {attr_ ? H5Aget_space(h_.get()) : H5Dget_space(h_.get()), H5Sclose}; }
   hid_t id() const { return h_.get(); }
   bool is_attribute() const { return attr_; }
+  /// For a dataset: throws unless its compact or contiguous storage holds exactly `bytes` (see
+  /// read_numeric: HDF5 1.10 would copy `bytes` out of a smaller compact buffer).
+  void check_storage(std::size_t bytes, const std::string& path, const std::string& key) const {
+    if (attr_) return;
+    Handle dcpl(H5Dget_create_plist(h_.get()), H5Pclose);
+    const H5D_layout_t layout = dcpl ? H5Pget_layout(dcpl.get()) : H5D_LAYOUT_ERROR;
+    const hsize_t stored = H5Dget_storage_size(h_.get());
+    if ((layout == H5D_COMPACT || layout == H5D_CONTIGUOUS) && stored != bytes)
+      throw IoError("metadata '" + key + "' stores a different number of bytes than its type needs (corrupt header?)",
+                    path, to_text(bytes) + " bytes", to_text(stored) + " bytes");
+  }
   bool read(hid_t mem_type, void* buf) const {
     return (attr_ ? H5Aread(h_.get(), mem_type, buf)
                   : H5Dread(h_.get(), mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, buf)) >= 0;
@@ -353,6 +396,7 @@ inline std::string read_string(const Scalar& s, const std::string& path, const s
   if (hsize_t file_size = 0; !owner || H5Fget_filesize(owner.get(), &file_size) < 0 || n > file_size)
     throw IoError("metadata '" + key + "' declares an implausible string length", path,
                   "at most the file's size", to_text(n) + " bytes");
+  s.check_storage(n, path, key);
   H5Tset_size(mem.get(), n + 1);  // room for the terminator HDF5 adds on conversion
   H5Tset_strpad(mem.get(), H5T_STR_NULLTERM);
   std::vector<char> buf(n + 1, '\0');
@@ -377,6 +421,7 @@ T read_number(const Scalar& s, hid_t mem_type, const std::string& path, const st
   if (const std::size_t size = H5Tget_size(type.get()); size < 1 || size > 16)
     throw IoError("metadata '" + key + "' has an implausible number size", path, "1 to 16 bytes",
                   to_text(size) + " bytes");
+  s.check_storage(H5Tget_size(type.get()), path, key);
   T v{};
   if (!s.read(mem_type, &v)) throw IoError("cannot read metadata '" + key + "'", path, "", last_error());
   return v;

@@ -204,6 +204,23 @@ class ReplayBuffer {
     Matrix<S> no = r.get_matrix<S>("replay_buffer.next_obs", obs_dim_, n);
     Matrix<S> rw = r.get_matrix<S>("replay_buffer.reward", n, 1);
     Matrix<S> d = r.get_matrix<S>("replay_buffer.done", n, 1);
+    // Transitions from a corrupt file (valid checksum) must not poison training.
+    auto finite = [&](const Matrix<S>& m, const char* field) {
+      for (Index j = 0; j < m.cols(); ++j)
+        for (Index i = 0; i < m.rows(); ++i)
+          if (!std::isfinite(static_cast<double>(m(i, j))))
+            throw IoError(std::string("non-finite value in ") + field + " at row " + to_text(i) + ", column " +
+                              to_text(j),
+                          r.name(), "finite numbers", to_text(m(i, j)));
+    };
+    finite(o, "replay_buffer.obs");
+    finite(a, "replay_buffer.act");
+    finite(no, "replay_buffer.next_obs");
+    finite(rw, "replay_buffer.reward");
+    for (Index i = 0; i < n; ++i)
+      if (d(i, 0) != S(0) && d(i, 0) != S(1))
+        throw IoError("replay_buffer.done holds a value other than 0 or 1 at row " + to_text(i), r.name(), "0 or 1",
+                      to_text(d(i, 0)));
     obs_.leftCols(n) = o;
     act_.leftCols(n) = a;
     next_obs_.leftCols(n) = no;

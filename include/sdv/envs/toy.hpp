@@ -99,7 +99,7 @@ class ToyContinuous {
     return x + 0.09 / (x + 0.3) - 0.35;
   }
 
-  /// random: a uniform action's expected reward, which the clamped pole makes large (about 3.3,
+  /// random: a uniform action's expected reward, which the clamped pole makes large (3.19,
   /// more than `expert`); expert: the best mean over the data's action range (0.1, at a = 0.3).
   /// Normalised scores on this task therefore compare policies only within the data's range.
   ReferenceReturns reference_returns() const {

@@ -95,6 +95,12 @@ class Adam {
     if (t < 0) throw IoError("negative Adam step count", r.name(), ">= 0", to_text(t));
     Vector<S> m = r.get_matrix<S>("adam.m", m_.size(), 1);
     Vector<S> v = r.get_matrix<S>("adam.v", v_.size(), 1);
+    // Moments from a corrupt file (valid checksum) would turn every later step into NaN.
+    for (Index i = 0; i < m.size(); ++i)
+      if (!std::isfinite(static_cast<double>(m(i))) || !std::isfinite(static_cast<double>(v(i))) || v(i) < S(0))
+        throw IoError("invalid Adam moments in file at index " + to_text(i), r.name(),
+                      "finite first moment, finite second moment >= 0",
+                      "m " + to_text(m(i)) + ", v " + to_text(v(i)));
     t_ = t;
     m_ = m;
     v_ = v;

@@ -231,9 +231,14 @@ class Sac {
     for (int k = 0; k < 2; ++k) targets_[k].read(r);
     actor_opt_.read(r);
     for (int k = 0; k < 2; ++k) critic_opt_[k].read(r);
-    log_alpha_ = r.get_matrix<S>("sac.log_alpha", 1, 1);
+    const Matrix<S> log_alpha = r.get_matrix<S>("sac.log_alpha", 1, 1);
+    if (!std::isfinite(static_cast<double>(log_alpha(0, 0))))
+      throw IoError("non-finite SAC log-alpha in file", r.name(), "a finite number", to_text(log_alpha(0, 0)));
+    log_alpha_ = log_alpha;
     alpha_opt_.read(r);
-    updates_ = r.get<std::int64_t>("sac.updates");
+    const auto updates = r.get<std::int64_t>("sac.updates");
+    if (updates < 0) throw IoError("negative SAC update count in file", r.name(), ">= 0", to_text(updates));
+    updates_ = updates;
   }
 
  private:

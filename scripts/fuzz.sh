@@ -1,0 +1,161 @@
+#!/usr/bin/env bash
+# Fuzzing (Reliability, item 4): builds sdv's libFuzzer targets with clang 14
+# (-fsanitize=fuzzer,address,undefined, UBSan aborting on the first error) and runs each for a
+# bounded time from its committed seed corpus (tests/fuzz/corpus/<target>/):
+#   param_file  nn::load_parameters (Mlp, GaussianMlp, actor), checkpoints, BinaryReader
+#   d4rl_hdf5   data::load_d4rl_hdf5 (needs libhdf5-dev)
+# A crash, a sanitizer report, an exception other than sdv::Error, a hang (-timeout) or an
+# allocation over the limits fails the script; the input that did it is kept under
+# $FUZZ_DIR/artifacts/<target>/ and the command to reproduce it is printed.
+#
+#   bash scripts/fuzz.sh                  # both targets, FUZZ_SECONDS (60) each
+#   FUZZ_SECONDS=600 bash scripts/fuzz.sh d4rl_hdf5
+#   bash scripts/fuzz.sh --make-corpus    # rewrite the seed corpus (after a format change)
+#
+# Installs what it needs (clang-14, libclang-rt-14-dev for libFuzzer; Eigen and HDF5 come from
+# scripts/install_deps.sh) with apt-get, through sudo when not root.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+root=$PWD
+out=${FUZZ_DIR:-$root/build-fuzz}
+seconds=${FUZZ_SECONDS:-60}
+make_corpus=0
+targets=()
+for a in "$@"; do
+  case $a in
+    --make-corpus) make_corpus=1 ;;
+    param_file|d4rl_hdf5) targets+=("$a") ;;
+    *) echo "usage: $0 [--make-corpus] [param_file] [d4rl_hdf5]" >&2; exit 2 ;;
+  esac
+done
+
+# --- toolchain -------------------------------------------------------------------------------
+CXX_FUZZ=${CXX_FUZZ:-clang++-14}
+fuzzer_rt() { ls /usr/lib/llvm-14/lib/clang/*/lib/linux/libclang_rt.fuzzer-x86_64.a >/dev/null 2>&1; }
+if ! command -v "$CXX_FUZZ" >/dev/null || ! fuzzer_rt || ! [[ -d /usr/include/eigen3 ]]; then
+  SUDO=""; [[ $(id -u) -ne 0 ]] && SUDO="sudo"
+  $SUDO apt-get update -q
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -q --no-install-recommends \
+    clang-14 libclang-rt-14-dev libeigen3-dev libhdf5-dev
+fi
+hdf5_flags=()
+if pkg-config --exists hdf5 2>/dev/null; then
+  read -r -a hdf5_flags <<<"-DSDV_WITH_HDF5=1 $(pkg-config --cflags --libs hdf5)"
+elif [[ -f /usr/include/hdf5/serial/hdf5.h ]]; then
+  hdf5_flags=(-DSDV_WITH_HDF5=1 -I/usr/include/hdf5/serial -L/usr/lib/x86_64-linux-gnu/hdf5/serial -lhdf5)
+fi
+[[ ${#targets[@]} -gt 0 ]] || targets=(param_file d4rl_hdf5)
+if [[ ${#hdf5_flags[@]} -eq 0 ]]; then
+  echo "fuzz.sh: no HDF5 found: skipping the d4rl_hdf5 target" >&2
+  targets=("${targets[@]/d4rl_hdf5/}")
+fi
+
+# -O1 -g as libFuzzer recommends; the targets include sdv's headers only (no OpenMP).
+common=(-std=c++20 -O1 -g -fno-omit-frame-pointer -fsanitize=fuzzer,address,undefined
+        -fno-sanitize-recover=undefined -I"$root/include" -I/usr/include/eigen3)
+mkdir -p "$out"
+build() {  # build NAME SOURCE: builds $out/NAME unless it is newer than the sources
+  local name=$1 src=$2 exe="$out/$1"
+  if [[ -x $exe && -z $(find "$root/include" "$root/tests/fuzz" "$root/tests/bad_input" -newer "$exe" -name '*.[hc]pp' | head -1) ]]; then
+    return
+  fi
+  echo "fuzz.sh: building $name"
+  local t0=$SECONDS
+  "$CXX_FUZZ" "${common[@]}" "$src" -o "$exe" "${hdf5_flags[@]}"
+  echo "fuzz.sh: built $name in $((SECONDS - t0))s"
+}
+
+if [[ $make_corpus -eq 1 ]]; then
+  # An ordinary (not fuzzing) build of the generator.
+  "$CXX_FUZZ" -std=c++20 -O1 -I"$root/include" -I/usr/include/eigen3 \
+    tests/fuzz/make_seed_corpus.cpp -o "$out/make_seed_corpus" "${hdf5_flags[@]}"
+  rm -rf tests/fuzz/corpus/param_file tests/fuzz/corpus/d4rl_hdf5
+  "$out/make_seed_corpus" tests/fuzz/corpus
+  exit 0
+fi
+
+export UBSAN_OPTIONS=${UBSAN_OPTIONS:-halt_on_error=1:print_stacktrace=1}
+# Leaks inside libhdf5 on corrupt files are HDF5's (tests/fuzz/README.md); sdv's are findings.
+export LSAN_OPTIONS=${LSAN_OPTIONS:-suppressions=$root/tests/fuzz/lsan.supp:print_suppressions=0}
+# Per target: sdv's own readers must never ask for more memory than the file justifies, so a
+# malloc over 1 GB is a finding. libhdf5 (not sdv) mallocs sizes read from corrupt headers and
+# handles NULL itself: there an impossible malloc returns NULL (allocator_may_return_null=1), as
+# glibc's would, and only allocations over 2 GB that succeed count.
+asan_options() {
+  case $1 in
+    d4rl_hdf5) echo "abort_on_error=1:detect_leaks=1:allocator_may_return_null=1" ;;
+    *) echo "abort_on_error=1:detect_leaks=1:allocator_may_return_null=0" ;;
+  esac
+}
+malloc_limit() { case $1 in d4rl_hdf5) echo 2048 ;; *) echo 1024 ;; esac; }
+# Which code a crash happened in: reruns the input and reads the first stack frame that is not
+# the sanitizers', libFuzzer's or libc's. Prints "hdf5" (inside libhdf5: HDF5 1.10 parsing a
+# corrupt file; tests/fuzz/README.md), "sdv" (a finding) or "unknown" (treated as a finding).
+classify() {
+  local t=$1 f=$2 report first
+  report=$(ASAN_OPTIONS=${ASAN_OPTIONS:-$(asan_options "$t")} timeout 120 "$out/fuzz_$t" -timeout=10 \
+           -rss_limit_mb=2048 -malloc_limit_mb="$(malloc_limit "$t")" "$f" 2>&1 || true)
+  first=$(grep -E '^ *#[0-9]+ 0x[0-9a-f]+ ' <<<"$report" |
+          grep -vE ' in (__sanitizer|__asan|__interceptor|__ubsan|__lsan|fuzzer::|__libc|__GI_|__pthread|pthread_kill|raise|abort|__assert|__memcpy|__memmove|__memset|memcpy|memmove|memset|malloc|calloc|realloc|free|operator new|operator delete|_start)|/libc\.so|libstdc\+\+|ld-linux|libgcc_s|sanitizer_common|compiler-rt' |
+          head -1)
+  if [[ $first == *libhdf5* ]]; then
+    # Name it by the first libhdf5 function with a symbol (its static functions have none).
+    local named
+    named=$(grep -E '^ *#[0-9]+ 0x[0-9a-f]+ in H5[A-Za-z0-9_]+ .*libhdf5' <<<"$report" | head -1 | sed -E 's/.* in (H5[A-Za-z0-9_]+) .*/\1/')
+    echo "hdf5 ${named:-libhdf5} ($(grep -oE 'ERROR: [A-Za-z]+: [A-Za-z-]+' <<<"$report" | head -1 | sed 's/ERROR: //'))"
+  elif [[ $first == *include/sdv/* || $first == *tests/fuzz/* || $first == *LLVMFuzzerTestOneInput* ]]; then echo "sdv"
+  else echo "unknown"
+  fi
+}
+
+status=0
+for t in "${targets[@]}"; do
+  [[ -n $t ]] || continue
+  build "fuzz_$t" "tests/fuzz/fuzz_$t.cpp"
+  # New inputs go to a working corpus under $out; the committed seeds stay as they are.
+  work="$out/corpus/$t" art="$out/artifacts/$t/"
+  rm -rf "$art"
+  mkdir -p "$work" "$art"
+  # libhdf5 1.10 crashes inside its own parser on some corrupt files, which sdv cannot prevent
+  # without parsing HDF5 itself: the HDF5 target runs in fork mode and goes on after a crash, and
+  # each crash is then classified (classify above). sdv's own targets stop at the first crash.
+  mode=()
+  [[ $t == d4rl_hdf5 ]] && mode=(-fork=1 -ignore_crashes=1 -ignore_timeouts=1 -ignore_ooms=1)
+  echo "fuzz.sh: fuzzing $t for ${seconds}s (seeds: tests/fuzz/corpus/$t)"
+  set +e
+  ASAN_OPTIONS=${ASAN_OPTIONS:-$(asan_options "$t")} \
+  "$out/fuzz_$t" "${mode[@]}" -max_total_time="$seconds" -rss_limit_mb=2048 -malloc_limit_mb="$(malloc_limit "$t")" \
+    -timeout=10 -max_len=65536 -seed="${FUZZ_SEED:-1}" -print_final_stats=1 -artifact_prefix="$art" \
+    "$work" "tests/fuzz/corpus/$t" >"$out/fuzz_$t.log" 2>&1
+  rc=$?
+  set -e
+  # Final statistics (fork mode prints its own progress lines instead).
+  { grep -E '^(stat::number_of_executed_units|stat::peak_rss_mb)' "$out/fuzz_$t.log" ||
+    grep -E '^#[0-9]+: cov: ' "$out/fuzz_$t.log" | tail -1; } | sed "s/^/fuzz.sh: $t: /" || true
+  findings=0 known=0
+  declare -A where=()
+  for f in "$art"*; do
+    [[ -f $f ]] || continue
+    c=$(classify "$t" "$f")
+    if [[ $c == hdf5* ]]; then
+      known=$((known + 1))
+      where[${c#hdf5 }]=$(( ${where[${c#hdf5 }]:-0} + 1 ))
+    else
+      findings=$((findings + 1))
+      echo "fuzz.sh: FINDING in $t ($c code): reproduce with: $out/fuzz_$t $f" >&2
+    fi
+  done
+  if [[ $known -gt 0 ]]; then
+    echo "fuzz.sh: $t: $known input(s) crashed inside libhdf5 itself (HDF5 1.10 on corrupt files; see tests/fuzz/README.md), by first HDF5 frame:"
+    for w in "${!where[@]}"; do echo "fuzz.sh:   ${where[$w]} x $w"; done
+  fi
+  unset where
+  if [[ $findings -gt 0 || ( $rc -ne 0 && ${#mode[@]} -eq 0 ) ]]; then
+    status=1
+    echo "fuzz.sh: FINDING in $t (libFuzzer exit $rc); last lines of $out/fuzz_$t.log:" >&2
+    tail -n 40 "$out/fuzz_$t.log" >&2
+  else
+    echo "fuzz.sh: $t: no findings in sdv's code in ${seconds}s"
+  fi
+done
+exit $status
