@@ -17,10 +17,15 @@
 
 namespace {
 
+struct TempFile {
+  std::string path = std::string(::access("/dev/shm", W_OK) == 0 ? "/dev/shm" : "/tmp") + "/sdv_fuzz_d4rl_" +
+                     std::to_string(::getpid()) + ".hdf5";
+  ~TempFile() { std::remove(path.c_str()); }
+};
+
 const std::string& temp_path() {
-  static const std::string p = std::string(::access("/dev/shm", W_OK) == 0 ? "/dev/shm" : "/tmp") +
-                               "/sdv_fuzz_d4rl_" + std::to_string(::getpid()) + ".hdf5";
-  return p;
+  static const TempFile f;
+  return f.path;
 }
 
 }  // namespace
