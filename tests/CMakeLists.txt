@@ -75,8 +75,10 @@ if(SDV_BUILD_EXAMPLES)
     set(SDV_BAD_FILES_HELPER $<TARGET_FILE:sdv_bad_input_files>)
   endif()
   # The examples are defined after tests/, so they are named by generator expressions.
-  # bad_input_programs (tests/bad_input/run_bad_input.sh) is not registered yet: the script is
-  # unfinished (see the open reliability issue).
+  add_test(NAME bad_input_programs
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/bad_input/run_bad_input.sh $<TARGET_FILE_DIR:sdv_train>
+            ${CMAKE_CURRENT_BINARY_DIR}/bad_input_programs ${SDV_BAD_FILES_HELPER})
+  set_tests_properties(bad_input_programs PROPERTIES TIMEOUT 600 ENVIRONMENT OMP_NUM_THREADS=1)
 endif()
 
 # Same seed and thread count: bitwise identical outputs from every program.
