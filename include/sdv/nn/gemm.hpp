@@ -6,15 +6,30 @@
 // no-allocation-per-step rule. This calls Eigen's own GEMM kernel (Eigen 3.4's
 // internal::general_matrix_matrix_product) with buffers from a GemmArena that is sized once,
 // when a workspace is prepared. Same kernel, same speed, no heap traffic.
+//
+// With SDV_USE_BLAS defined (CMake option SDV_USE_BLAS, which also links a BLAS), float and double
+// products go to the Fortran BLAS ?gemm instead, for users who want OpenBLAS's kernels. sdv splits
+// batches across its own threads, so run that BLAS single-threaded (OPENBLAS_NUM_THREADS=1).
 #include <sdv/core/types.hpp>
 
 #include <Eigen/Core>
 
 #include <algorithm>
 #include <memory>
+#include <type_traits>
 
 #if defined(_OPENMP)
 #include <omp.h>
+#endif
+
+#if defined(SDV_USE_BLAS)
+// Same declarations as Eigen's Eigen/src/misc/blas.h, so both may be seen in one program.
+extern "C" {
+int sgemm_(const char*, const char*, const int*, const int*, const int*, const float*, const float*,
+           const int*, const float*, const int*, const float*, float*, const int*);
+int dgemm_(const char*, const char*, const int*, const int*, const int*, const double*,
+           const double*, const int*, const double*, const int*, const double*, double*, const int*);
+}
 #endif
 
 namespace sdv::nn {
@@ -63,6 +78,34 @@ class GemmArena {
   template <int LhsOrder, int RhsOrder>
   void gemm(Index m, Index n, Index k, const S* A, Index lda, const S* B, Index ldb, S* C,
             Index ldc, bool accumulate) {
+#if defined(SDV_USE_BLAS)
+    if constexpr (std::is_same_v<S, float> || std::is_same_v<S, double>) {
+      if (m == 0 || n == 0) return;
+      if (k == 0) {
+        if (!accumulate)
+          for (Index j = 0; j < n; ++j) std::fill_n(C + j * ldc, m, S(0));
+        return;
+      }
+      const char ta = LhsOrder == Eigen::RowMajor ? 'T' : 'N';
+      const char tb = RhsOrder == Eigen::RowMajor ? 'T' : 'N';
+      const int im = int(m), in = int(n), ik = int(k), ila = int(lda), ilb = int(ldb), ilc = int(ldc);
+      const S one = 1, beta = accumulate ? S(1) : S(0);
+      if constexpr (std::is_same_v<S, float>)
+        sgemm_(&ta, &tb, &im, &in, &ik, &one, A, &ila, B, &ilb, &beta, C, &ilc);
+      else
+        dgemm_(&ta, &tb, &im, &in, &ik, &one, A, &ila, B, &ilb, &beta, C, &ilc);
+    } else {
+      eigen_gemm<LhsOrder, RhsOrder>(m, n, k, A, lda, B, ldb, C, ldc, accumulate);
+    }
+#else
+    eigen_gemm<LhsOrder, RhsOrder>(m, n, k, A, lda, B, ldb, C, ldc, accumulate);
+#endif
+  }
+
+ private:
+  template <int LhsOrder, int RhsOrder>
+  void eigen_gemm(Index m, Index n, Index k, const S* A, Index lda, const S* B, Index ldb, S* C,
+                  Index ldc, bool accumulate) {
     if (!accumulate)
       for (Index j = 0; j < n; ++j) std::fill_n(C + j * ldc, m, S(0));
     if (m == 0 || n == 0 || k == 0) return;
@@ -72,7 +115,6 @@ class GemmArena {
                                                                             C, 1, ldc, S(1), blocking);
   }
 
- private:
   struct Buffer {
     explicit Buffer(Index n) : p(Eigen::internal::aligned_new<S>(static_cast<std::size_t>(n))), n(n) {}
     ~Buffer() { Eigen::internal::aligned_delete(p, static_cast<std::size_t>(n)); }
