@@ -42,7 +42,7 @@ void declare(io::Cli& cli) {
       .option("generate", "medium-replay", "kind of dataset to generate when no --dataset is given")
       .option("preset", "", "per-task settings (f, lambda, k, budget): " + algo::preset_names() +
                                 " (default: <env>-<kind>)")
-      .option("variant", "sdv", "sdv | sdv-b (alpha=0) | sdv-p (lambda=0) | sdv-n (both 0)")
+      .option("variant", "sdv", "sdv | sdv-b (alpha=0) | sdv-p (lambda=0) | sdv-n (both 0) | bc (behaviour cloning)")
       .option("seeds", "0", "comma-separated seeds, e.g. 0,1,2")
       .option("out", "sdv_run", "output directory (one sub-directory per seed)")
       .option("threads", "1", "threads for batched maths")
@@ -317,7 +317,8 @@ int train(const io::Cli& cli, Env env, Term term, bool resuming, const std::vect
       });
     }
     if (run.stopped()) return interrupted();
-    nn::save_parameters((dir / "models.bin").string(), run.models(), "sdv_models");
+    if (cfg.variant != algo::Variant::Bc)  // BC fits no models
+      nn::save_parameters((dir / "models.bin").string(), run.models(), "sdv_models");
     {
       const std::vector<std::string> cols = {"epoch", "step", "return", "return_std", "normalized_score", "critic_loss", "actor_loss",
                          "alpha", "entropy", "q_mean", "rollout_transitions", "rollout_terminated", "rollout_reward",
@@ -333,10 +334,15 @@ int train(const io::Cli& cli, Env env, Term term, bool resuming, const std::vect
         if (!r.evaluated) return;
         const double done = static_cast<double>(cfg.model_steps) * (run.uses_values() ? 3.0 : 1.0) +
                             static_cast<double>(r.step);
-        std::printf("[%7.1fs] seed %llu epoch %5lld/%lld  return %9.2f  score %7.2f  critic %8.4f  penalty %.3f  eta %.0fs\n",
-                    elapsed(), static_cast<unsigned long long>(seed), static_cast<long long>(r.epoch),
-                    static_cast<long long>(cfg.epochs), r.eval.mean, r.eval.normalized_mean, r.sac.critic_loss,
-                    r.rollout.mean_penalty, eta(done));
+        if (cfg.variant == algo::Variant::Bc)
+          std::printf("[%7.1fs] seed %llu epoch %5lld/%lld  return %9.2f  score %7.2f  bc loss %8.4f  eta %.0fs\n",
+                      elapsed(), static_cast<unsigned long long>(seed), static_cast<long long>(r.epoch),
+                      static_cast<long long>(cfg.epochs), r.eval.mean, r.eval.normalized_mean, r.sac.actor_loss, eta(done));
+        else
+          std::printf("[%7.1fs] seed %llu epoch %5lld/%lld  return %9.2f  score %7.2f  critic %8.4f  penalty %.3f  eta %.0fs\n",
+                      elapsed(), static_cast<unsigned long long>(seed), static_cast<long long>(r.epoch),
+                      static_cast<long long>(cfg.epochs), r.eval.mean, r.eval.normalized_mean, r.sac.critic_loss,
+                      r.rollout.mean_penalty, eta(done));
         std::fflush(stdout);
       });
     }

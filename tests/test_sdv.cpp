@@ -1,4 +1,8 @@
+#include "bad_input/tiny_pipeline.hpp"
 #include "gradcheck.hpp"
+
+#include <sdv/algo/behavior_cloning.hpp>
+#include <sdv/io/checkpoint.hpp>
 
 #include <sdv/algo/learned_mdp.hpp>
 #include <sdv/algo/reward_shaper.hpp>
@@ -8,6 +12,8 @@
 #include <sdv/value/expectile_value_learner.hpp>
 
 #include <gtest/gtest.h>
+
+#include <filesystem>
 
 using namespace sdv;
 
@@ -312,3 +318,88 @@ TEST(ModelTrainer, TwoThreadsComputeTheSameStep) {
   EXPECT_LT((v[0] - v[1]).cwiseAbs().maxCoeff(), 1e-9);
 }
 #endif
+
+// --- behaviour cloning ----------------------------------------------------------------------
+
+TEST(BehaviorCloning, GradientMatchesFiniteDifferences) {
+  Rng rng(41);
+  rl::TanhGaussianActor<double> actor(3, 2, 8, 2);
+  actor.net().init_pytorch_default(rng);
+  const Index B = 5;
+  algo::BehaviorCloning<double> bc(actor, 1e-3, B);
+  Matrix<double> obs(3, B), act(2, B);
+  for (Index j = 0; j < B; ++j) {
+    for (Index i = 0; i < 3; ++i) obs(i, j) = rng.normal();
+    for (Index i = 0; i < 2; ++i) act(i, j) = rng.uniform(-1, 1);
+  }
+  act(0, 0) = 1.0;  // D4RL actions sit on the bounds: the MSE must stay finite there
+  const double loss = bc.loss_and_gradients(obs, act);
+  // Hand computation of the loss: mean over samples of the summed squared action error.
+  nn::Mlp<double>::Workspace ws;
+  const Matrix<double> mu = actor.net().forward(ws, obs).topRows(2);
+  EXPECT_NEAR(loss, (mu.array().tanh().matrix() - act).squaredNorm() / B, 1e-12);
+  const Vector<double> analytic = actor.net().grads();
+  EXPECT_LT(gradcheck::max_gradient_error(actor.net().params(), analytic,
+                                          [&] { return bc.loss_and_gradients(obs, act); }),
+            1e-6);
+}
+
+TEST(BehaviorCloning, FitsASmoothPolicy) {
+  // Actions tanh(M s) of a fixed linear map: BC must drive the MSE from ~0.5 to near 0.
+  Rng rng(42);
+  rl::TanhGaussianActor<float> actor(3, 2, 64, 2);
+  actor.net().init_pytorch_default(rng);
+  const Index B = 64;
+  algo::BehaviorCloning<float> bc(actor, 1e-3, B);
+  Matrix<float> M(2, 3);
+  M << 1.0f, -0.5f, 0.3f, 0.2f, 0.8f, -1.0f;
+  Matrix<float> obs(3, B), act(2, B);
+  double first = 0, last = 0;
+  for (int step = 0; step < 3000; ++step) {
+    for (Index j = 0; j < B; ++j)
+      for (Index i = 0; i < 3; ++i) obs(i, j) = static_cast<float>(rng.normal());
+    act = (M * obs).array().tanh().matrix();
+    const double l = bc.step(obs, act);
+    if (step == 0) first = l;
+    last = l;
+  }
+  EXPECT_GT(first, 0.1);
+  EXPECT_LT(last, 0.005);
+}
+
+TEST(BehaviorCloning, PipelineVariantTrainsTheActorOnlyAndResumesBitwise) {
+  const auto d = bad_input::tiny_pendulum_data(64);
+  auto cfg = bad_input::tiny_config(3);
+  cfg.apply_variant(algo::Variant::Bc);
+  EXPECT_EQ(cfg.model_steps, 0);
+  cfg.epochs = 3;
+  cfg.steps_per_epoch = 20;
+  bad_input::TinyPipeline full(cfg, d, envs::Pendulum(), envs::Pendulum::termination());
+  const Vector<float> initial = full.sac().actor().net().params();
+  const Vector<float> critic = full.sac().critic(0).params();
+  full.train_models();
+  full.train_policy();
+  EXPECT_EQ(full.model_steps_done(), 0);
+  EXPECT_EQ(full.report().eval_scores.size(), 3u);
+  EXPECT_GT((full.sac().actor().net().params() - initial).norm(), 0.0f);
+  EXPECT_EQ(full.sac().critic(0).params(), critic);  // no SAC update happened
+
+  // Stopped after the first epoch, then resumed from its checkpoint: the same actor, bit for bit.
+  const std::string path = (std::filesystem::temp_directory_path() / "sdv_test_bc_resume.bin").string();
+  {
+    bad_input::TinyPipeline first(cfg, d, envs::Pendulum(), envs::Pendulum::termination());
+    first.set_checkpointing(1000000, [&] { io::save_checkpoint(path, first); },
+                            [&] { return first.epochs_done() >= 1; });
+    first.train_models();
+    first.train_policy();
+    ASSERT_TRUE(first.stopped());
+    ASSERT_EQ(first.epochs_done(), 1);
+  }
+  bad_input::TinyPipeline resumed(cfg, d, envs::Pendulum(), envs::Pendulum::termination());
+  io::load_checkpoint(path, resumed);
+  resumed.train_policy();
+  EXPECT_EQ(resumed.sac().actor().net().params(), full.sac().actor().net().params());
+  EXPECT_EQ(resumed.report().eval_scores, full.report().eval_scores);
+  std::filesystem::remove(path);
+  std::filesystem::remove(path + ".prev");
+}

@@ -6,6 +6,7 @@
 // One Rng per purpose (initialisation, phase-1 sampling, rollouts, SAC sampling, evaluation),
 // all derived from the seed, so that changing e.g. the evaluation budget does not reshuffle
 // training.
+#include <sdv/algo/behavior_cloning.hpp>
 #include <sdv/algo/learned_mdp.hpp>
 #include <sdv/algo/model_trainer.hpp>
 #include <sdv/algo/rollout.hpp>
@@ -95,6 +96,8 @@ class SdvPipeline {
     models_ = SdvModels<S>(cfg_.models, std::move(norm), rng_init_);
     trainer_ = std::make_unique<ModelTrainer<S>>(cfg_, models_, rng_init_);
     sac_ = rl::Sac<S>(cfg_.sac, rng_init_);
+    if (cfg_.variant == Variant::Bc)
+      bc_ = std::make_unique<BehaviorCloning<S>>(sac_.actor(), cfg_.sac.actor_lr, cfg_.batch_size);
     // The pipeline keeps float copies only (raw states, scaled rewards): the caller may free the
     // dataset once the pipeline exists. Holdout transitions, if any, are left out of training.
     std::vector<std::uint8_t> holdout(static_cast<std::size_t>(dataset.size()), 0);
@@ -172,7 +175,7 @@ class SdvPipeline {
     if (stopped_) return;
     const auto t0 = std::chrono::steady_clock::now();
     const double before = report_.phase2_seconds;
-    ensure_phase2();
+    if (!bc_) ensure_phase2();
     data::MixedSampler<S> sampler(cfg_.real_fraction);
     data::TransitionBatch<S> batch;
     batch.resize(cfg_.models.obs_dim, cfg_.models.act_dim, cfg_.batch_size);
@@ -180,8 +183,18 @@ class SdvPipeline {
     for (std::int64_t epoch = epochs_done_ + 1; epoch <= cfg_.epochs; ++epoch) {
       row = PolicyLogRow{};
       row.epoch = epoch;
-      row.rollout = rollout_->run(sac_.actor(), *real_, *model_buffer_, rng_rollout_);
-      for (std::int64_t s = 0; s < cfg_.steps_per_epoch; ++s) {
+      if (bc_) {
+        for (std::int64_t s = 0; s < cfg_.steps_per_epoch; ++s) {
+          real_->sample(rng_sac_, batch);
+          row.sac.actor_loss = bc_->step(batch.obs, batch.act);
+          if (!std::isfinite(row.sac.actor_loss))
+            throw DivergenceError("non-finite behaviour-cloning loss", "BC, epoch " + to_text(epoch) + ", step " +
+                                  to_text((epoch - 1) * cfg_.steps_per_epoch + s + 1), "a finite loss",
+                                  to_text(row.sac.actor_loss));
+        }
+      }
+      if (!bc_) row.rollout = rollout_->run(sac_.actor(), *real_, *model_buffer_, rng_rollout_);
+      for (std::int64_t s = 0; !bc_ && s < cfg_.steps_per_epoch; ++s) {
         sampler.sample(*real_, *model_buffer_, rng_sac_, batch);
         row.sac = sac_.update(batch, rng_sac_);
         if (!std::isfinite(row.sac.critic_loss) || !std::isfinite(row.sac.actor_loss) || !std::isfinite(row.sac.alpha))
@@ -227,6 +240,7 @@ class SdvPipeline {
     models_.write(w);
     trainer_->write(w);
     sac_.write(w);
+    if (bc_) bc_->write(w);
     w.put<std::uint8_t>(model_buffer_ ? 1 : 0);
     if (model_buffer_) model_buffer_->write(w);
     w.put<std::uint64_t>(report_.eval_steps.size());
@@ -267,7 +281,9 @@ class SdvPipeline {
     models_.read(r);
     trainer_->read(r);
     sac_.read(r);
+    if (bc_) bc_->read(r);
     if (r.get<std::uint8_t>("checkpoint.has_model_buffer")) {
+      if (bc_) throw IoError("checkpoint holds a model buffer, but this is a behaviour-cloning run", r.name());
       ensure_phase2();
       model_buffer_->read(r);
     }
@@ -366,6 +382,7 @@ class SdvPipeline {
   SdvModels<S> models_;
   std::unique_ptr<ModelTrainer<S>> trainer_;
   rl::Sac<S> sac_;
+  std::unique_ptr<BehaviorCloning<S>> bc_;  // variant bc only
   std::optional<data::ReplayBuffer<S>> real_, held_;
   double r_min_ = 0, r_max_ = 0;
   std::uint64_t fingerprint_ = 0;

@@ -14,7 +14,9 @@
 
 namespace sdv::algo {
 
-enum class Variant { Sdv, SdvB, SdvP, SdvN };
+/// The paper's ablation variants, and behaviour cloning (Bc) as the plain baseline built from the
+/// same parts: no models, no rollouts; the policy is fitted to the dataset's actions.
+enum class Variant { Sdv, SdvB, SdvP, SdvN, Bc };
 
 inline const char* to_string(Variant v) {
   switch (v) {
@@ -22,6 +24,7 @@ inline const char* to_string(Variant v) {
     case Variant::SdvB: return "sdv-b";
     case Variant::SdvP: return "sdv-p";
     case Variant::SdvN: return "sdv-n";
+    case Variant::Bc: return "bc";
   }
   return "?";
 }
@@ -31,7 +34,8 @@ inline Variant variant_from_string(const std::string& s) {
   if (s == "sdv-b") return Variant::SdvB;
   if (s == "sdv-p") return Variant::SdvP;
   if (s == "sdv-n") return Variant::SdvN;
-  throw InvalidArgument("unknown variant '" + s + "'", "variant", "sdv, sdv-b, sdv-p or sdv-n", s);
+  if (s == "bc") return Variant::Bc;
+  throw InvalidArgument("unknown variant '" + s + "'", "variant", "sdv, sdv-b, sdv-p, sdv-n or bc", s);
 }
 
 /// How rewards are rescaled before training: not at all, IQL's 1000 / (return range) (MuJoCo),
@@ -71,6 +75,13 @@ struct SdvConfig {
     variant = v;
     if (v == Variant::SdvB || v == Variant::SdvN) alpha = 0.0;
     if (v == Variant::SdvP || v == Variant::SdvN) shaping.lambda = 0.0;
+    if (v == Variant::Bc) {
+      // No models to fit; phase 2 trains the actor by BC on the dataset, with SAC's actor
+      // learning rate and the same epochs, evaluations and checkpoints as the other variants.
+      model_steps = 0;
+      alpha = 0.0;
+      shaping.lambda = 0.0;
+    }
   }
 
   void validate() const {
