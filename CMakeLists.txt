@@ -20,6 +20,7 @@ option(SDV_OPENMP  "Let sdv's own programs use OpenMP threads in Eigen" ON)
 option(SDV_USE_BLAS "Link sdv's own programs to a BLAS: MLP products and Eigen products use ?gemm" OFF)
 option(SDV_WITH_HDF5 "Enable D4RL HDF5 support when HDF5 is found"    ON)
 option(SDV_SANITIZE "Build sdv's tests with ASan and UBSan"           OFF)
+option(SDV_WITH_MUJOCO "Enable the MuJoCo locomotion environments when MuJoCo 2.2 is found" ON)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 
@@ -31,7 +32,51 @@ target_include_directories(sdv INTERFACE
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(sdv INTERFACE Eigen3::Eigen)
 
+# MuJoCo locomotion environments (include/sdv/envs/mujoco.hpp): optional, the core needs Eigen only.
+# sdv::mujoco links MuJoCo, defines SDV_WITH_MUJOCO (builtin.hpp then registers halfcheetah, hopper
+# and walker2d) and SDV_MUJOCO_MODEL_DIR, where the bundled MJCF models are found at run time: the
+# source tree's assets/mujoco in a build tree, <prefix>/share/sdv/mujoco once installed.
+set(SDV_MUJOCO_FOUND OFF)
+set(SDV_MUJOCO_VIA_CONFIG OFF)
+if(SDV_WITH_MUJOCO)
+  find_package(mujoco CONFIG QUIET)
+  if(mujoco_FOUND AND TARGET mujoco::mujoco AND NOT mujoco_VERSION VERSION_LESS 2.2)
+    set(SDV_MUJOCO_FOUND ON)
+    set(SDV_MUJOCO_VIA_CONFIG ON)
+    set(SDV_MUJOCO_LINK mujoco::mujoco)
+  else()
+    # Packages without a CMake config: the header and the library.
+    find_path(SDV_MUJOCO_INCLUDE_DIR mujoco/mujoco.h)
+    find_library(SDV_MUJOCO_LIBRARY NAMES mujoco)
+    if(SDV_MUJOCO_INCLUDE_DIR AND SDV_MUJOCO_LIBRARY)
+      set(SDV_MUJOCO_FOUND ON)
+      set(SDV_MUJOCO_LINK ${SDV_MUJOCO_LIBRARY})
+    endif()
+  endif()
+  if(SDV_MUJOCO_FOUND)
+    add_library(sdv_mujoco INTERFACE)
+    add_library(sdv::mujoco ALIAS sdv_mujoco)
+    set_target_properties(sdv_mujoco PROPERTIES EXPORT_NAME mujoco)
+    target_link_libraries(sdv_mujoco INTERFACE sdv ${SDV_MUJOCO_LINK})
+    if(SDV_MUJOCO_INCLUDE_DIR)
+      target_include_directories(sdv_mujoco INTERFACE ${SDV_MUJOCO_INCLUDE_DIR})
+    endif()
+    target_compile_definitions(sdv_mujoco INTERFACE SDV_WITH_MUJOCO=1
+      $<BUILD_INTERFACE:SDV_MUJOCO_MODEL_DIR="${PROJECT_SOURCE_DIR}/assets/mujoco">
+      $<INSTALL_INTERFACE:SDV_MUJOCO_MODEL_DIR="${CMAKE_INSTALL_FULL_DATADIR}/sdv/mujoco">)
+    message(STATUS "sdv: MuJoCo found (${SDV_MUJOCO_LINK}); building the MuJoCo environments")
+  else()
+    message(STATUS "sdv: MuJoCo not found; the MuJoCo environments are not built (SDV_WITH_MUJOCO)")
+  endif()
+endif()
+
 if(SDV_INSTALL)
+  install(DIRECTORY assets/mujoco/ DESTINATION ${CMAKE_INSTALL_DATADIR}/sdv/mujoco
+          FILES_MATCHING PATTERN "*.xml")
+  if(SDV_MUJOCO_FOUND)
+    install(TARGETS sdv_mujoco EXPORT sdvMujocoTargets)
+    install(EXPORT sdvMujocoTargets NAMESPACE sdv:: DESTINATION ${CMAKE_INSTALL_DATADIR}/cmake/sdv)
+  endif()
   install(TARGETS sdv EXPORT sdvTargets)
   install(DIRECTORY include/sdv DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
   set(SDV_CMAKE_DIR ${CMAKE_INSTALL_DATADIR}/cmake/sdv)

@@ -23,3 +23,10 @@ target_link_libraries(sdv_train PRIVATE sdv_project_options)
 # The paper's toy tasks (appendix B): SDV and SDV-n side by side, seconds per run.
 add_executable(sdv_toy sdv_toy.cpp)
 target_link_libraries(sdv_toy PRIVATE sdv_project_options)
+
+# The MuJoCo locomotion environments where MuJoCo was found: --env halfcheetah|hopper|walker2d.
+if(TARGET sdv_mujoco)
+  foreach(t sdv_online_sac sdv_train sdv_make_dataset)
+    target_link_libraries(${t} PRIVATE sdv_mujoco)
+  endforeach()
+endif()

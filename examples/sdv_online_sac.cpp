@@ -1,6 +1,6 @@
 // Online SAC on a built-in environment, with periodic deterministic evaluation, a progress line
 // and a CSV log. The proof that sdv's SAC is right before it is used offline.
-#include <sdv/envs/pendulum.hpp>
+#include <sdv/envs/builtin.hpp>
 #include <sdv/io/cli.hpp>
 #include <sdv/nn/parameter_file.hpp>
 #include <sdv/rl/online_trainer.hpp>
@@ -84,7 +84,7 @@ int run(Env env, const io::Cli& cli) {
 int main(int argc, char** argv) {
   return io::run_main("sdv_online_sac", [&] {
     io::Cli cli("sdv_online_sac", "Train SAC online on a built-in environment and log evaluations.");
-    cli.option("env", "pendulum", "environment: pendulum")
+    cli.option("env", "pendulum", "environment: " + envs::builtin_environment_names())
         .option("steps", "20000", "environment steps")
         .option("start-steps", "1000", "uniform random actions before learning starts")
         .option("eval-every", "1000", "steps between evaluations")
@@ -107,7 +107,6 @@ int main(int argc, char** argv) {
     (void)threads;
 #endif
     const std::string env = cli.str("env");
-    if (env == "pendulum") return run(envs::Pendulum(), cli);
-    throw InvalidArgument("unknown environment '" + env + "'", "sdv_online_sac", "pendulum", env);
+    return envs::with_builtin_environment(env, [&](auto e, auto /*termination*/) { return run(std::move(e), cli); });
   });
 }
