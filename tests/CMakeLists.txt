@@ -90,3 +90,25 @@ if(TARGET sdv_train AND TARGET sdv_make_dataset AND TARGET sdv_dataset_info)
 endif()
 # The paper's toy tasks: environments, datasets, and SDV against SDV-n (about a minute).
 sdv_test(sdv_test_toy test_toy.cpp)
+
+# MuJoCo locomotion environments, only where MuJoCo was found (the sdv_mujoco target). The unit
+# tests run with Eigen's no-allocation guard compiled in (the step test turns it on).
+if(TARGET sdv_mujoco)
+  add_executable(sdv_test_mujoco test_mujoco.cpp)
+  target_link_libraries(sdv_test_mujoco PRIVATE sdv_project_options sdv_mujoco GTest::gtest GTest::gtest_main)
+  target_compile_definitions(sdv_test_mujoco PRIVATE EIGEN_RUNTIME_NO_MALLOC)
+  gtest_discover_tests(sdv_test_mujoco TEST_PREFIX "mujoco." DISCOVERY_TIMEOUT 60
+                       PROPERTIES TIMEOUT 600 ENVIRONMENT OMP_NUM_THREADS=1)
+  # Equivalence with Gym v3 (issue 6's bar): each class against a re-implementation on raw
+  # mjModel/mjData; and, when Gym's model files are given (-DSDV_GYM_MUJOCO_ASSETS=DIR or the
+  # environment variable of that name at test time), Gym's files against the bundled ones.
+  add_executable(sdv_mujoco_equivalence mujoco_equivalence.cpp)
+  target_link_libraries(sdv_mujoco_equivalence PRIVATE sdv_project_options sdv_mujoco)
+  set(SDV_GYM_MUJOCO_ASSETS "" CACHE PATH "Directory with Gym's half_cheetah.xml, hopper.xml, walker2d.xml (optional)")
+  if(SDV_GYM_MUJOCO_ASSETS)
+    add_test(NAME mujoco_equivalence COMMAND sdv_mujoco_equivalence --gym-dir ${SDV_GYM_MUJOCO_ASSETS})
+  else()
+    add_test(NAME mujoco_equivalence COMMAND sdv_mujoco_equivalence)
+  endif()
+  set_tests_properties(mujoco_equivalence PROPERTIES TIMEOUT 600)
+endif()
