@@ -1,6 +1,11 @@
 find_package(benchmark REQUIRED)
 add_executable(sdv_bench bench_main.cpp bench_nn.cpp bench_rl.cpp bench_sdv.cpp)
 target_link_libraries(sdv_bench PRIVATE sdv_project_options benchmark::benchmark)
+# MuJoCo environment steps against the raw mj_step loop, where MuJoCo was found.
+if(TARGET sdv_mujoco)
+  target_sources(sdv_bench PRIVATE bench_mujoco.cpp)
+  target_link_libraries(sdv_bench PRIVATE sdv_mujoco)
+endif()
 
 add_executable(sdv_phase2_memory phase2_memory.cpp)
 target_link_libraries(sdv_phase2_memory PRIVATE sdv_project_options)
