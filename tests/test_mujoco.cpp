@@ -697,6 +697,7 @@ TEST(Mujoco, MissingModelFileNamesThePathAndMujocosMessage) {
     const auto p = msg.find("model: ");
     ASSERT_NE(p, std::string::npos) << msg;
     EXPECT_GT(msg.size(), p + 10) << msg;
+    EXPECT_NE(msg.find("FILE_NOT_FOUND"), std::string::npos) << msg;  // MuJoCo 2.2's XML reader
   }
 }
 
