@@ -3,6 +3,9 @@
 #include <sdv/data/collect.hpp>
 #include <sdv/data/dataset.hpp>
 #include <sdv/envs/pendulum.hpp>
+#if defined(SDV_WITH_MUJOCO)
+#include <sdv/envs/mujoco.hpp>
+#endif
 #include <sdv/io/cli.hpp>
 
 #if defined(SDV_WITH_HDF5)
@@ -28,15 +31,6 @@ using namespace sdv;
 
 namespace {
 
-/// Per-environment defaults, used where the flag is not given.
-struct EnvDefaults {
-  Index steps;
-  double medium_target;  // normalised score: where medium training stops
-  double expert_target;
-  std::int64_t max_train_steps;
-  std::int64_t eval_every;  // often enough not to overshoot the medium target by much
-};
-
 constexpr const char* kProgram = "sdv_make_dataset";
 
 std::vector<std::string> parse_kinds(const std::string& text) {
@@ -59,15 +53,16 @@ std::vector<std::string> parse_kinds(const std::string& text) {
 }
 
 template <envs::Environment Env>
-int run(Env env, const EnvDefaults& def, const io::Cli& cli) {
-  data::CollectConfig cfg;
-  cfg.n_steps = cli.has("steps") ? cli.integer("steps", 1, 100000000) : def.steps;
-  cfg.medium_target = cli.has("target-score") ? cli.num("target-score") : def.medium_target;
-  cfg.expert_target = cli.has("expert-target-score") ? cli.num("expert-target-score") : def.expert_target;
-  cfg.max_train_steps = cli.has("max-train-steps") ? cli.integer("max-train-steps", 1, 100000000) : def.max_train_steps;
+int run(Env env, const io::Cli& cli) {
+  // The environment's defaults (data::default_collect_config), then the flags that were given.
+  data::CollectConfig cfg = data::default_collect_config(env.name());
+  if (cli.has("steps")) cfg.n_steps = cli.integer("steps", 1, 100000000);
+  if (cli.has("target-score")) cfg.medium_target = cli.num("target-score");
+  if (cli.has("expert-target-score")) cfg.expert_target = cli.num("expert-target-score");
+  if (cli.has("max-train-steps")) cfg.max_train_steps = cli.integer("max-train-steps", 1, 100000000);
   cfg.sac.actor_width = cfg.sac.critic_width = cli.integer("hidden", 1, 1 << 16);
-  cfg.online.start_steps = cli.integer("start-steps", 0);
-  cfg.online.eval_every = cli.has("eval-every") ? cli.integer("eval-every", 1) : def.eval_every;
+  if (cli.has("start-steps")) cfg.online.start_steps = cli.integer("start-steps", 0);
+  if (cli.has("eval-every")) cfg.online.eval_every = cli.integer("eval-every", 1);
   cfg.online.eval_episodes = static_cast<int>(cli.integer("eval-episodes", 1, 100000));
   cfg.behavior_episodes = static_cast<int>(cli.integer("behavior-episodes", 1, 100000));
   cfg.progress_every = std::max<Index>(1, cfg.n_steps / 5);
@@ -153,12 +148,15 @@ int run(Env env, const EnvDefaults& def, const io::Cli& cli) {
   return 0;
 }
 
-// One line per built-in environment: its name, class and defaults.
+// One line per built-in environment; its defaults are data::default_collect_config's.
 const std::map<std::string, std::function<int(const io::Cli&)>>& environments() {
   static const std::map<std::string, std::function<int(const io::Cli&)>> envs = {
-      // Pendulum: 50 (halfway to expert) is a policy that swings up only some of the time. Its
-      // score climbs from 20 to 90 within 500 training steps, hence evaluations every 100.
-      {"pendulum", [](const io::Cli& c) { return run(envs::Pendulum(), {50000, 50.0, 95.0, 30000, 100}, c); }},
+      {"pendulum", [](const io::Cli& c) { return run(envs::Pendulum(), c); }},
+#if defined(SDV_WITH_MUJOCO)
+      {"halfcheetah", [](const io::Cli& c) { return run(envs::HalfCheetah(), c); }},
+      {"hopper", [](const io::Cli& c) { return run(envs::Hopper(), c); }},
+      {"walker2d", [](const io::Cli& c) { return run(envs::Walker2d(), c); }},
+#endif
   };
   return envs;
 }
@@ -178,16 +176,16 @@ int main(int argc, char** argv) {
     cli.option("env", "pendulum", "environment: " + names)
         .option("kind", "all", "random, medium, medium-replay, expert, medium-expert, or all "
                                "(= random, medium, medium-replay); comma-separated list allowed")
-        .option("steps", "", "transitions per random/medium/expert dataset (pendulum: 50000)")
-        .option("target-score", "", "normalised score that ends medium training (pendulum: 50)")
-        .option("expert-target-score", "", "normalised score that ends expert training (pendulum: 95)")
-        .option("max-train-steps", "", "cap on environment steps of each SAC training run (pendulum: 30000)")
+        .option("steps", "", "transitions per random/medium/expert dataset (pendulum: 50000; MuJoCo: 1000000)")
+        .option("target-score", "", "normalised score that ends medium training (pendulum: 50; MuJoCo: 33.3, D4RL's third of expert)")
+        .option("expert-target-score", "", "normalised score that ends expert training (95)")
+        .option("max-train-steps", "", "cap on environment steps of each SAC training run (pendulum: 30000; MuJoCo: 1000000)")
         .option("seed", "0", "random seed")
         .option("out", "datasets", "output directory (empty: do not write)")
         .option("threads", "1", "threads for batched maths")
         .option("hidden", "256", "hidden width of SAC's actor and critics (2 layers each)")
-        .option("start-steps", "1000", "uniform random actions before SAC's first update")
-        .option("eval-every", "", "training steps between deterministic evaluations (pendulum: 100)")
+        .option("start-steps", "", "uniform random actions before SAC's first update (pendulum: 1000; MuJoCo: 10000)")
+        .option("eval-every", "", "training steps between deterministic evaluations (pendulum: 100; MuJoCo: 5000)")
         .option("eval-episodes", "10", "episodes per training evaluation")
         .option("behavior-episodes", "100", "episodes that measure each behaviour policy's score");
     if (!cli.parse(argc, argv)) return 0;

@@ -320,6 +320,16 @@ inline CollectConfig default_collect_config(const std::string& env_name) {
     c.max_train_steps = 30000;
     c.online.eval_every = 100;
   }
+  if (env_name == "hopper" || env_name == "walker2d" || env_name == "halfcheetah") {
+    // D4RL's recipe: 1M transitions per dataset; medium = SAC stopped at a third of the expert
+    // reference return (the default target); medium-replay = its whole replay buffer, so the
+    // training cap is also the largest medium-replay (D4RL's hold 200k-400k). 10 000 uniform
+    // steps before learning, as SAC on MuJoCo; an evaluation every 5 000 steps.
+    c.n_steps = 1000000;
+    c.max_train_steps = 1000000;
+    c.online.start_steps = 10000;
+    c.online.eval_every = 5000;
+  }
   return c;
 }
 
