@@ -15,9 +15,10 @@ JOBS=${JOBS:-$(nproc)}
 launcher=()
 command -v ccache >/dev/null && launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
 # -O1: compiles ~40% faster than -O3 and is what the sanitizers are tuned for; -g1 gives file:line
-# in reports; NDEBUG as in the Release run. Benchmarks are not tests: not built.
+# in reports; NDEBUG as in the Release run. -Wno-uninitialized: at -O1 GCC 12 warns hundreds of
+# times inside its own AVX-512 intrinsics headers (immintrin.h) as Eigen uses them. Benchmarks are not tests: not built.
 cmake -S . -B "$BUILD" -DCMAKE_BUILD_TYPE=Release -DSDV_SANITIZE=ON -DSDV_BUILD_BENCHMARKS=OFF \
-  -DCMAKE_CXX_FLAGS_RELEASE="-O1 -DNDEBUG" -DCMAKE_CXX_FLAGS="-fno-sanitize-recover=undefined -g1" \
+  -DCMAKE_CXX_FLAGS_RELEASE="-O1 -DNDEBUG" -DCMAKE_CXX_FLAGS="-fno-sanitize-recover=undefined -g1 -Wno-uninitialized" \
   "${launcher[@]}"
 t0=$SECONDS
 cmake --build "$BUILD" -j"$JOBS"

@@ -64,8 +64,9 @@ TEST(TanhGaussian, LogProbIsDensityOfSquashedGaussian) {
       const double a = ws.action(i, j);
       expected += std::log(normal_pdf(std::atanh(a), mu[i], sigma[i]) / (1 - a * a));
     }
-    if (std::abs(ws.action(0, j)) < 0.999999 && std::abs(ws.action(1, j)) < 0.999999)
+    if (std::abs(ws.action(0, j)) < 0.999999 && std::abs(ws.action(1, j)) < 0.999999) {
       EXPECT_NEAR(ws.log_prob(j), expected, 1e-6 * std::max(1.0, std::abs(expected)));
+    }
   }
 }
 
