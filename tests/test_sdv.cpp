@@ -403,3 +403,99 @@ TEST(BehaviorCloning, PipelineVariantTrainsTheActorOnlyAndResumesBitwise) {
   std::filesystem::remove(path);
   std::filesystem::remove(path + ".prev");
 }
+
+// --- divergence: detected where it arises, never checkpointed ----------------------------------
+
+namespace {
+template <class F>
+std::string divergence_message(F&& f) {
+  try {
+    f();
+  } catch (const DivergenceError& e) {
+    return e.what();
+  }
+  return "no DivergenceError";
+}
+}  // namespace
+
+TEST(Divergence, NonFiniteRewardStopsModelTrainingNamingTheStep) {
+  auto cfg = bad_input::tiny_config(0);
+  Rng rng(5);
+  algo::SdvModels<float> models(cfg.models, data::Normalizer<float>(3), rng);
+  cfg.value.batch_size = cfg.batch_size;
+  algo::ModelTrainer<float> trainer(cfg, models, rng);
+  data::TransitionBatch<float> b;
+  b.resize(3, 1, cfg.batch_size);
+  b.obs.setRandom();
+  b.next_obs.setRandom();
+  b.act.setZero();
+  b.reward.setZero();
+  b.done.setZero();
+  trainer.step(b, 1);
+  b.reward(3) = std::numeric_limits<float>::infinity();
+  const std::string msg = divergence_message([&] { trainer.step(b, 2); });
+  EXPECT_NE(msg.find("phase 1, step 2"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("non-finite loss"), std::string::npos) << msg;
+}
+
+TEST(Divergence, NonFiniteModelPredictionStopsTheRolloutNamingTheModel) {
+  const auto cfg = bad_input::tiny_config(0);
+  Rng rng(6);
+  algo::SdvModels<float> models(cfg.models, data::Normalizer<float>(3), rng);
+  algo::LearnedMdp<float, envs::NeverTerminates> mdp(models, cfg.shaping, {});
+  typename algo::LearnedMdp<float, envs::NeverTerminates>::Workspace ws;
+  Matrix<float> obs = Matrix<float>::Random(3, 4), act = Matrix<float>::Zero(1, 4), next;
+  Vector<float> reward(4), done(4);
+  next.resize(3, 4);
+  mdp.step(ws, obs, act, rng, next, reward, done);  // finite: fine
+  models.transition.params()(0) = std::numeric_limits<float>::quiet_NaN();
+  const std::string msg = divergence_message([&] { mdp.step(ws, obs, act, rng, next, reward, done); });
+  EXPECT_NE(msg.find("transition model"), std::string::npos) << msg;
+}
+
+TEST(Divergence, NoCheckpointHoldsNaNAndTheLastGoodOneSurvives) {
+  const auto d = bad_input::tiny_pendulum_data(64);
+  const auto cfg = bad_input::tiny_config(1);
+  bad_input::TinyPipeline run(cfg, d, envs::Pendulum(), envs::Pendulum::termination());
+  run.train_models();
+  const std::string path = (std::filesystem::temp_directory_path() / "sdv_test_divergence.bin").string();
+  io::save_checkpoint(path, run);
+  const auto good_size = std::filesystem::file_size(path);
+  // Each network the checkpoint holds, poisoned in turn: the save refuses, naming it, and the
+  // good file is left as it was.
+  struct Case {
+    const char* name;
+    Vector<float>* params;
+  };
+  const std::vector<Case> cases = {{"transition model", &run.models().transition.params()},
+                                   {"guidance model", &run.models().guidance.params()},
+                                   {"SAC actor", &run.sac().actor().net().params()},
+                                   {"SAC critic 2", &run.sac().critic(1).params()},
+                                   {"SAC target critic 1", &run.sac().target_critic(0).params()},
+                                   {"value function V1", &run.model_trainer().values()->v(0).params()},
+                                   {"target Q function 2", &run.model_trainer().values()->q_target(1).params()}};
+  for (const auto& c : cases) {
+    const float keep = (*c.params)(1);
+    (*c.params)(1) = std::numeric_limits<float>::quiet_NaN();
+    const std::string msg = divergence_message([&] { io::save_checkpoint(path, run); });
+    EXPECT_NE(msg.find(c.name), std::string::npos) << msg;
+    EXPECT_NE(msg.find("no checkpoint written"), std::string::npos) << msg;
+    (*c.params)(1) = keep;
+  }
+  EXPECT_EQ(std::filesystem::file_size(path), good_size);
+  bad_input::TinyPipeline back(cfg, d, envs::Pendulum(), envs::Pendulum::termination());
+  EXPECT_NO_THROW(io::load_checkpoint(path, back));
+  std::filesystem::remove(path);
+  std::filesystem::remove(path + ".prev");
+}
+
+TEST(Divergence, NonFiniteSacLossStopsPolicyTrainingNamingEpochAndStep) {
+  const auto d = bad_input::tiny_pendulum_data(64);
+  auto cfg = bad_input::tiny_config(2);
+  bad_input::TinyPipeline run(cfg, d, envs::Pendulum(), envs::Pendulum::termination());
+  run.train_models();
+  run.sac().critic(0).params()(0) = std::numeric_limits<float>::infinity();
+  const std::string msg = divergence_message([&] { run.train_policy(); });
+  EXPECT_NE(msg.find("non-finite SAC loss"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("epoch 1, step 1"), std::string::npos) << msg;
+}

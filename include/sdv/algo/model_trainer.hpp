@@ -43,6 +43,7 @@ class ModelTrainer {
 
   bool uses_values() const { return values_.has_value(); }
   value::ExpectileValueLearner<S>* values() { return values_ ? &*values_ : nullptr; }
+  const value::ExpectileValueLearner<S>* values() const { return values_ ? &*values_ : nullptr; }
 
   /// One step on a normalised batch. Allocates nothing. Non-finite losses raise DivergenceError.
   ModelLogRow step(const data::TransitionBatch<S>& batch, std::int64_t step_index = 0) {

@@ -338,13 +338,28 @@ class SdvPipeline {
 
   /// A checkpoint must never hold NaN: refuse to write one from a diverged state.
   void check_finite_state() const {
-    auto bad = [](const Vector<S>& p) { return !p.allFinite(); };
-    const char* what = bad(models_.transition.params()) ? "transition model"
-                       : bad(models_.guidance.params())  ? "guidance model"
-                       : bad(sac_.actor().net().params()) ? "SAC actor"
-                                                          : nullptr;
-    if (what)
-      throw DivergenceError(std::string("non-finite parameters in the ") + what + "; no checkpoint written",
+    std::string what;
+    auto check = [&](const char* name, const Vector<S>& p) {
+      if (what.empty() && !p.allFinite()) what = name;
+    };
+    check("transition model", models_.transition.params());
+    check("guidance model", models_.guidance.params());
+    check("SAC actor", sac_.actor().net().params());
+    check("SAC critic 1", sac_.critic(0).params());
+    check("SAC critic 2", sac_.critic(1).params());
+    check("SAC target critic 1", sac_.target_critic(0).params());
+    check("SAC target critic 2", sac_.target_critic(1).params());
+    if (const auto* v = trainer_->values()) {
+      check("value function V1", v->v(0).params());
+      check("value function V2", v->v(1).params());
+      check("Q function Q1", v->q(0).params());
+      check("Q function Q2", v->q(1).params());
+      check("target Q function 1", v->q_target(0).params());
+      check("target Q function 2", v->q_target(1).params());
+    }
+    if (!std::isfinite(sac_.alpha())) what = what.empty() ? "SAC temperature alpha" : what;
+    if (!what.empty())
+      throw DivergenceError("non-finite parameters in the " + what + "; no checkpoint written",
                             "phase " + std::string(epochs_done_ > 0 || phase1_done() ? "2" : "1"));
   }
 

@@ -92,6 +92,8 @@ class Sac {
   const TanhGaussianActor<S>& actor() const { return actor_; }
   nn::Mlp<S>& critic(int k) { return critics_[k]; }
   nn::Mlp<S>& target_critic(int k) { return targets_[k]; }
+  const nn::Mlp<S>& critic(int k) const { return critics_[k]; }
+  const nn::Mlp<S>& target_critic(int k) const { return targets_[k]; }
 
   /// One SAC update on `batch` (batch_size transitions). Allocates nothing.
   SacLosses update(const Batch& batch, Rng& rng) {

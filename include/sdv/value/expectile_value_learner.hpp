@@ -86,6 +86,9 @@ class ExpectileValueLearner {
   nn::Mlp<S>& v(int k) { return v_[k]; }
   nn::Mlp<S>& q(int k) { return q_[k]; }
   nn::Mlp<S>& q_target(int k) { return q_target_[k]; }
+  const nn::Mlp<S>& v(int k) const { return v_[k]; }
+  const nn::Mlp<S>& q(int k) const { return q_[k]; }
+  const nn::Mlp<S>& q_target(int k) const { return q_target_[k]; }
 
   /// One step: V, then Q, then the Q target. Allocates nothing.
   ValueLosses update(const Batch& b) {
