@@ -143,6 +143,19 @@ class LocomotionCore {
     return truncated;
   }
 
+  /// Reward and episode end of the tasks that must stay healthy (Hopper-v3, Walker2d-v3):
+  /// forward reward + healthy reward (paid on the terminal step too, as Gym does when unhealthy
+  /// terminates) - control cost; terminated when unhealthy. `Config` has Gym's weights.
+  template <class Config>
+  StepResult healthy_task_step(const Advance& a, bool healthy, const Config& cfg) {
+    const double forward_reward = cfg.forward_reward_weight * a.x_velocity;
+    const double healthy_reward = (healthy || cfg.terminate_when_unhealthy) ? cfg.healthy_reward : 0.0;
+    const double ctrl_cost = cfg.ctrl_cost_weight * a.ctrl_sq;
+    const bool terminated = cfg.terminate_when_unhealthy && !healthy;
+    const bool truncated = end_step(terminated);
+    return {(forward_reward + healthy_reward) - ctrl_cost, terminated, truncated};
+  }
+
   /// qpos[first..nq) then qvel, each velocity clipped to [-vclip, vclip] when vclip > 0.
   void observe_state(Eigen::VectorXd& obs, Index first, double vclip) const {
     const auto qp = sim_.qpos();

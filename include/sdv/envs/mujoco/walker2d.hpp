@@ -66,14 +66,8 @@ class Walker2d : public mujoco::LocomotionCore {
 
   StepResult step(const Eigen::VectorXd& action, Eigen::VectorXd& next_obs) {
     const mujoco::Advance a = advance(action, "Walker2d::step");
-    const bool healthy = is_healthy();
-    const double forward_reward = cfg_.forward_reward_weight * a.x_velocity;
-    const double healthy_reward = (healthy || cfg_.terminate_when_unhealthy) ? cfg_.healthy_reward : 0.0;
-    const double ctrl_cost = cfg_.ctrl_cost_weight * a.ctrl_sq;
-    const bool terminated = cfg_.terminate_when_unhealthy && !healthy;
     observe(next_obs);
-    const bool truncated = end_step(terminated);
-    return {(forward_reward + healthy_reward) - ctrl_cost, terminated, truncated};
+    return healthy_task_step(a, is_healthy(), cfg_);
   }
 
   /// Walker2d-v3's is_healthy on the current state.
