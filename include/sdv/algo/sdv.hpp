@@ -192,16 +192,17 @@ class SdvPipeline {
                                   to_text((epoch - 1) * cfg_.steps_per_epoch + s + 1), "a finite loss",
                                   to_text(row.sac.actor_loss));
         }
-      }
-      if (!bc_) row.rollout = rollout_->run(sac_.actor(), *real_, *model_buffer_, rng_rollout_);
-      for (std::int64_t s = 0; !bc_ && s < cfg_.steps_per_epoch; ++s) {
-        sampler.sample(*real_, *model_buffer_, rng_sac_, batch);
-        row.sac = sac_.update(batch, rng_sac_);
-        if (!std::isfinite(row.sac.critic_loss) || !std::isfinite(row.sac.actor_loss) || !std::isfinite(row.sac.alpha))
-          throw DivergenceError("non-finite SAC loss", "policy training, epoch " + to_text(epoch) + ", step " +
-                                to_text((epoch - 1) * cfg_.steps_per_epoch + s + 1), "finite losses",
-                                "critic " + to_text(row.sac.critic_loss) + ", actor " + to_text(row.sac.actor_loss) +
-                                    ", alpha " + to_text(row.sac.alpha));
+      } else {
+        row.rollout = rollout_->run(sac_.actor(), *real_, *model_buffer_, rng_rollout_);
+        for (std::int64_t s = 0; s < cfg_.steps_per_epoch; ++s) {
+          sampler.sample(*real_, *model_buffer_, rng_sac_, batch);
+          row.sac = sac_.update(batch, rng_sac_);
+          if (!std::isfinite(row.sac.critic_loss) || !std::isfinite(row.sac.actor_loss) || !std::isfinite(row.sac.alpha))
+            throw DivergenceError("non-finite SAC loss", "policy training, epoch " + to_text(epoch) + ", step " +
+                                  to_text((epoch - 1) * cfg_.steps_per_epoch + s + 1), "finite losses",
+                                  "critic " + to_text(row.sac.critic_loss) + ", actor " + to_text(row.sac.actor_loss) +
+                                      ", alpha " + to_text(row.sac.alpha));
+        }
       }
       row.step = epoch * cfg_.steps_per_epoch;
       if (epoch % cfg_.eval_every == 0 || epoch == cfg_.epochs) {
@@ -339,25 +340,25 @@ class SdvPipeline {
   /// A checkpoint must never hold NaN: refuse to write one from a diverged state.
   void check_finite_state() const {
     std::string what;
-    auto check = [&](const char* name, const Vector<S>& p) {
-      if (what.empty() && !p.allFinite()) what = name;
+    auto check = [&](const char* name, bool finite) {
+      if (what.empty() && !finite) what = name;
     };
-    check("transition model", models_.transition.params());
-    check("guidance model", models_.guidance.params());
-    check("SAC actor", sac_.actor().net().params());
-    check("SAC critic 1", sac_.critic(0).params());
-    check("SAC critic 2", sac_.critic(1).params());
-    check("SAC target critic 1", sac_.target_critic(0).params());
-    check("SAC target critic 2", sac_.target_critic(1).params());
+    check("transition model", models_.transition.params().allFinite());
+    check("guidance model", models_.guidance.params().allFinite());
+    check("SAC actor", sac_.actor().net().params().allFinite());
+    check("SAC critic 1", sac_.critic(0).params().allFinite());
+    check("SAC critic 2", sac_.critic(1).params().allFinite());
+    check("SAC target critic 1", sac_.target_critic(0).params().allFinite());
+    check("SAC target critic 2", sac_.target_critic(1).params().allFinite());
     if (const auto* v = trainer_->values()) {
-      check("value function V1", v->v(0).params());
-      check("value function V2", v->v(1).params());
-      check("Q function Q1", v->q(0).params());
-      check("Q function Q2", v->q(1).params());
-      check("target Q function 1", v->q_target(0).params());
-      check("target Q function 2", v->q_target(1).params());
+      check("value function V1", v->v(0).params().allFinite());
+      check("value function V2", v->v(1).params().allFinite());
+      check("Q function Q1", v->q(0).params().allFinite());
+      check("Q function Q2", v->q(1).params().allFinite());
+      check("target Q function 1", v->q_target(0).params().allFinite());
+      check("target Q function 2", v->q_target(1).params().allFinite());
     }
-    if (!std::isfinite(sac_.alpha())) what = what.empty() ? "SAC temperature alpha" : what;
+    check("SAC temperature alpha", std::isfinite(sac_.alpha()));
     if (!what.empty())
       throw DivergenceError("non-finite parameters in the " + what + "; no checkpoint written",
                             "phase " + std::string(epochs_done_ > 0 || phase1_done() ? "2" : "1"));
