@@ -268,5 +268,16 @@ TEST(MakeDatasets, EachKindOnceInTheOrderAskedAndMediumTrainedOnce) {
   // The random dataset does not depend on what else was made.
   const auto alone = data::make_datasets(envs::Pendulum(), {"random"}, cfg);
   EXPECT_EQ(alone[0].actions, ds[1].actions);
+  // A lone medium-replay skips collecting medium, and is the same buffer.
+  int collected = 0;
+  const auto replay = data::make_datasets(envs::Pendulum(), {"medium-replay"}, cfg, [&](const data::CollectEvent& e) {
+    if (e.phase != data::CollectEvent::Phase::Train) ++collected;
+  });
+  ASSERT_EQ(replay.size(), 1u);
+  EXPECT_EQ(collected, 0);
+  EXPECT_EQ(replay[0].observations, ds[2].observations);
+  EXPECT_EQ(replay[0].actions, ds[2].actions);
+  const double b0 = replay[0].metadata.behavior_score, b1 = ds[2].metadata.behavior_score;
+  EXPECT_TRUE(b0 == b1 || (std::isnan(b0) && std::isnan(b1))) << b0 << " vs " << b1;
   EXPECT_THROW(data::make_datasets(envs::Pendulum(), {"mediun"}, cfg), InvalidArgument);
 }

@@ -238,10 +238,13 @@ Dataset collect_random(const Env& env, const CollectConfig& cfg, std::uint64_t s
 /// policy as `kind`, and keeps the replay buffer as `kind`-replay. Behaviour scores: for `kind`,
 /// the stochastic policy's mean return over cfg.behavior_episodes fresh episodes; for the replay,
 /// the mean return of the training episodes that finished before the stop (NaN if none did).
+/// With `collect_data` false only the replay is kept (out.data stays empty): for a lone
+/// medium-replay that saves collecting and scoring cfg.n_steps transitions nobody asked for. The
+/// replay is the same either way.
 template <envs::Environment Env>
 TrainedCollection collect_trained(const Env& env, double target_score, const std::string& kind,
                                   const CollectConfig& cfg, std::uint64_t seed,
-                                  const CollectObserver& observer = {}) {
+                                  const CollectObserver& observer = {}, bool collect_data = true) {
   cfg.validate();
   require(std::isfinite(target_score), "target score must be finite", "collect_trained", "a number",
           to_text(target_score));
@@ -298,6 +301,7 @@ TrainedCollection collect_trained(const Env& env, double target_score, const std
     out.replay.metadata.behavior_score =
         envs::normalized_score(finished_sum / static_cast<double>(finished), env.reference_returns());
 
+  if (!collect_data) return out;
   auto stochastic = [&](const Eigen::VectorXd& o, Eigen::VectorXd& a) { sac.act(o, a, false, act_rng); };
   out.data = collect_policy(env, stochastic, cfg.n_steps, env_rng, kind,
                             detail::collect_progress(observer, kind), cfg.progress_every);
@@ -360,8 +364,10 @@ std::vector<Dataset> make_datasets(const Env& env, const std::vector<std::string
   std::vector<std::pair<std::string, Dataset>> made;
   if (wants("random")) made.emplace_back("random", collect_random(env, cfg, random_seed, observer));
   if (wants("medium") || wants("medium-replay") || wants("medium-expert")) {
-    TrainedCollection medium = collect_trained(env, cfg.medium_target, "medium", cfg, medium_seed, observer);
-    made.emplace_back("medium", std::move(medium.data));
+    const bool medium_data = wants("medium") || wants("medium-expert");
+    TrainedCollection medium =
+        collect_trained(env, cfg.medium_target, "medium", cfg, medium_seed, observer, medium_data);
+    if (medium_data) made.emplace_back("medium", std::move(medium.data));
     made.emplace_back("medium-replay", std::move(medium.replay));
   }
   if (wants("expert") || wants("medium-expert")) {
