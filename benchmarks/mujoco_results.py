@@ -18,9 +18,16 @@ medium = SAC stopped at about a third of the expert return, medium-replay = its 
     /usr/bin/python3 benchmarks/mujoco_results.py --tasks pendulum-medium-replay --model-steps 500 \\
         --epochs 3 --rollout-batch 1000   # a 2-minute smoke run on the built-in Pendulum
 
-The default budget (per run: 20 000 model steps, 40 epochs of 1 000 SAC steps, 10 000 rollout
-starts, 5 evaluation episodes) is sized so that all 27 runs fit about 2 hours on 2 cores; the
-paper's budget is 500 000 model steps and 1 000 epochs. Scores at this budget are not the paper's.
+The default budget (per run: 20 000 model steps at model learning rate 1e-3, 40 epochs of 1 000
+SAC steps, the paper's 50 000 rollout starts, 5 evaluation episodes) is sized so that all 27 runs
+fit about 2 hours on 2 cores; the paper's budget is 500 000 model steps at 1e-4 and 1 000 epochs.
+Scores at this budget are not the paper's.
+
+Why 1e-3 for T and g at this budget: Adam moves each parameter by about lr per step, so in 20 000
+steps at 1e-4 the models' learned log-std can fall by at most 2 from its initial 0. T's samples
+stay noisy, the penalty lambda * |s' - mu_g(s)| dwarfs the reward, and SAC diverges: on
+hopper-medium, seed 0, Q reached 2e6 and the score 3.3 at 1e-4, while at 1e-3 Q stayed bounded and
+the policy scored up to 33. 10 000 rollout starts (instead of 50 000) diverged as well.
 """
 
 import argparse
@@ -60,7 +67,8 @@ def parse_args():
     p.add_argument("--model-steps", type=int, default=20000)
     p.add_argument("--epochs", type=int, default=40)
     p.add_argument("--steps-per-epoch", type=int, default=1000)
-    p.add_argument("--rollout-batch", type=int, default=10000)
+    p.add_argument("--rollout-batch", type=int, default=50000)
+    p.add_argument("--model-lr", type=float, default=1e-3, help="T and g learning rate (default 1e-3; paper 1e-4)")
     p.add_argument("--eval-episodes", type=int, default=5)
     p.add_argument("--last", type=int, default=11,
                    help="score = mean of the last N evaluations of each seed, as the paper (default 11)")
@@ -70,6 +78,8 @@ def parse_args():
         lo = 0 if name == "model_steps" else 1
         if getattr(a, name) < lo:
             p.error(f"--{name.replace('_', '-')} must be >= {lo}")
+    if not (a.model_lr > 0 and a.model_lr < 1):
+        p.error(f"--model-lr must be in (0, 1), got {a.model_lr}")
     for v in a.variants.split(","):
         if v not in ("sdv", "sdv-b", "sdv-p", "sdv-n", "bc"):
             p.error(f"unknown variant '{v}' (sdv, sdv-b, sdv-p, sdv-n, bc)")
@@ -138,7 +148,7 @@ def one_run(a, task, variant, seed, dataset):
                "--seeds", str(seed), "--out", d, "--threads", "1",
                "--model-steps", str(a.model_steps), "--epochs", str(a.epochs),
                "--steps-per-epoch", str(a.steps_per_epoch), "--rollout-batch", str(a.rollout_batch),
-               "--eval-episodes", str(a.eval_episodes)]
+               "--eval-episodes", str(a.eval_episodes), "--model-lr", repr(a.model_lr)]
         how = "ran"
     if a.dry_run:
         print(" ".join(cmd))
@@ -225,9 +235,9 @@ def write_table(a, tasks, variants, seeds, started, wall):
     lines = ["# Offline results at a reduced budget", "",
              f"- commit: {commit()}",
              f"- machine: {machine()}",
-             f"- budget per run: {a.model_steps} model steps, {a.epochs} epochs x {a.steps_per_epoch} SAC steps, "
+             f"- budget per run: {a.model_steps} model steps (T, g learning rate {a.model_lr:g}), {a.epochs} epochs x {a.steps_per_epoch} SAC steps, "
              f"{a.rollout_batch} rollout starts, {a.eval_episodes} evaluation episodes, 1 thread, {a.jobs} runs at a time "
-             "(paper: 500 000 model steps, 1 000 epochs, 50 000 starts)",
+             "(paper: 500 000 model steps at 1e-4, 1 000 epochs, 50 000 starts)",
              f"- score: mean over the last {a.last} evaluations of each seed, then mean ± std over seeds {','.join(map(str, seeds))}",
              f"- started {started}, wall time of this invocation {wall / 60:.1f} min",
              "", "| task | " + " | ".join(LABEL.get(v, v) for v in variants) + " | " +

@@ -19,6 +19,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 
 #if defined(_OPENMP)
 #include <omp.h>
@@ -48,6 +49,8 @@ void declare(io::Cli& cli) {
       .option("threads", "1", "threads for batched maths")
       .option("checkpoint-every", "10000", "gradient steps between checkpoints (each phase also saves at its end)")
       .option("resume", "", "continue the run in this output directory (other flags come from its args.txt)")
+      .option("models", "", "skip phase 1: start from this models.bin of an earlier run on the same dataset with the "
+                            "same model settings (e.g. to sweep --f, --lambda, --k)")
       // phase 1
       .option("model-steps", "", "phase-1 gradient steps (spec: 500000)")
       .option("batch-size", "", "minibatch size, both phases (256)")
@@ -227,6 +230,17 @@ int train(const io::Cli& cli, Env env, Term term, bool resuming, const std::vect
   // An unusable --out fails here, not after the dataset is loaded or generated (minutes); until
   // training starts the guard removes the directories it created, so a rejected run leaves none.
   io::OutputDir out_guard(cli.str("out"), "--out", "sdv_train");
+  // Phase-1 models from an earlier run: read now (a bad file fails in milliseconds, not after the
+  // dataset is loaded or generated), matched against the dataset once it is there.
+  std::optional<algo::SdvModels<float>> pretrained;
+  if (const std::string path = cli.str("models"); !path.empty()) {
+    if (base.variant == algo::Variant::Bc)
+      throw InvalidArgument("--models makes no sense for behaviour cloning, which fits no models", "--models",
+                            "no --models with --variant bc", path);
+    Rng unused(0);
+    pretrained.emplace(base.models, data::Normalizer<float>(env.obs_dim()), unused);
+    nn::load_parameters(path, *pretrained, "sdv_models");
+  }
   data::Dataset ds;
   std::string source;
   if (!cli.str("dataset").empty()) {
@@ -250,6 +264,11 @@ int train(const io::Cli& cli, Env env, Term term, bool resuming, const std::vect
                           "obs " + to_text(ds.obs_dim()) + ", act " + to_text(ds.act_dim()));
   std::printf("[%7.1fs] dataset %s: %lld transitions, %zu episodes\n", elapsed(), source.c_str(),
               static_cast<long long>(ds.size()), data::episodes(ds).size());
+  if (pretrained) {
+    Rng unused(0);
+    const algo::SdvModels<float> expected(base.models, algo::state_normalizer<float>(base, ds), unused);
+    algo::check_models_match(expected, *pretrained, "--models " + cli.str("models"));
+  }
   out_guard.keep();  // everything is checked: the run starts
   fs::create_directories(out);
   if (!resuming) {
@@ -284,6 +303,11 @@ int train(const io::Cli& cli, Env env, Term term, bool resuming, const std::vect
       std::printf("[%7.1fs] seed %llu resumed from %s (model step %lld, epoch %lld)\n", elapsed(),
                   static_cast<unsigned long long>(seed), last_good.c_str(), static_cast<long long>(run.model_steps_done()),
                   static_cast<long long>(run.epochs_done()));
+    }
+    if (pretrained && !resumed) {
+      run.use_models(*pretrained);
+      std::printf("[%7.1fs] seed %llu starts from the models in %s (phase 1 skipped)\n", elapsed(),
+                  static_cast<unsigned long long>(seed), cli.str("models").c_str());
     }
     auto interrupted = [&] {
       std::printf("[%7.1fs] interrupted: checkpoint %s; continue with: sdv_train --resume %s\n", elapsed(),

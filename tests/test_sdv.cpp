@@ -404,6 +404,50 @@ TEST(BehaviorCloning, PipelineVariantTrainsTheActorOnlyAndResumesBitwise) {
   std::filesystem::remove(path + ".prev");
 }
 
+TEST(Pipeline, PretrainedModelsGiveTheSamePhaseTwoAsFittingThem) {
+  const auto d = bad_input::tiny_pendulum_data(64);
+  auto cfg = bad_input::tiny_config(4);
+  cfg.model_steps = 6;
+  bad_input::TinyPipeline fitted(cfg, d, envs::Pendulum(), envs::Pendulum::termination());
+  fitted.train_models();
+  const algo::SdvModels<float> models = fitted.models();
+  fitted.train_policy();
+
+  // Phase 2 draws from its own RNG streams: starting from the same models gives the same policy.
+  bad_input::TinyPipeline reused(cfg, d, envs::Pendulum(), envs::Pendulum::termination());
+  reused.use_models(models);
+  EXPECT_TRUE(reused.phase1_done());
+  reused.train_models();  // nothing left to do
+  reused.train_policy();
+  EXPECT_EQ(reused.sac().actor().net().params(), fitted.sac().actor().net().params());
+  EXPECT_EQ(reused.report().eval_scores, fitted.report().eval_scores);
+  EXPECT_THROW(reused.use_models(models), InvalidArgument);  // not after training
+
+  // Models of other data or another architecture are refused, naming what differs.
+  auto other = bad_input::tiny_pendulum_data(64);
+  other.observations.row(2).array() += 1.0;
+  bad_input::TinyPipeline elsewhere(cfg, other, envs::Pendulum(), envs::Pendulum::termination());
+  try {
+    elsewhere.use_models(models);
+    ADD_FAILURE() << "models of other data were accepted";
+  } catch (const InvalidArgument& e) {
+    EXPECT_NE(std::string(e.what()).find("normaliser differs"), std::string::npos) << e.what();
+  }
+  auto wide = cfg;
+  wide.models.transition_width = 16;
+  bad_input::TinyPipeline wider(wide, d, envs::Pendulum(), envs::Pendulum::termination());
+  try {
+    wider.use_models(models);
+    ADD_FAILURE() << "a model of another width was accepted";
+  } catch (const InvalidArgument& e) {
+    EXPECT_NE(std::string(e.what()).find("transition model architecture differs"), std::string::npos) << e.what();
+  }
+  auto bc = cfg;
+  bc.apply_variant(algo::Variant::Bc);
+  bad_input::TinyPipeline cloning(bc, d, envs::Pendulum(), envs::Pendulum::termination());
+  EXPECT_THROW(cloning.use_models(models), InvalidArgument);
+}
+
 // --- divergence: detected where it arises, never checkpointed ----------------------------------
 
 namespace {

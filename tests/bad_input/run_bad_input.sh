@@ -216,6 +216,12 @@ reject "--resume, args.txt names another --out" "another output directory" "$F/e
 reject "--resume, args.txt has an unknown flag" "--bogus" "" $T --resume "$F/resume_bad_flag"
 reject "--resume, args.txt has a bad value" "--lambda" "" $T --resume "$F/resume_bad_value"
 reject "--resume missing value" "--resume" "" $T --resume
+o=$(fresh); reject "--models missing value" "--models" "$o" $T --out "$o" --models
+o=$(fresh); reject "--models missing file" "$F/absent.bin" "$o" $T --out "$o" --models "$F/absent.bin"
+o=$(fresh); reject "--models text file" "$F/plain.txt" "$o" $T --out "$o" --models "$F/plain.txt"
+o=$(fresh); reject "--models empty file" "$F/empty.hdf5" "$o" $T --out "$o" --models "$F/empty.hdf5"
+o=$(fresh); reject "--models directory" "$F/a_directory.hdf5" "$o" $T --out "$o" --models "$F/a_directory.hdf5"
+o=$(fresh); reject "--models with --variant bc" "behaviour cloning" "$o" $T --out "$o" --variant bc --models "$F/plain.txt"
 o=$(fresh); reject "--dataset missing value" "--dataset" "$o" $T --out "$o" --dataset
 o=$(fresh); reject "--dataset missing file" "$F/absent.hdf5" "$o" $T --out "$o" --dataset "$F/absent.hdf5"
 o=$(fresh); reject "--dataset empty file" "$F/empty.hdf5" "$o" $T --out "$o" --dataset "$F/empty.hdf5"
@@ -360,12 +366,33 @@ if [[ $have_hdf5 -eq 1 ]]; then
     --epochs 1 --steps-per-epoch 5 --rollout-batch 10 --eval-episodes 1 --batch-size 16 --value-width 8 \
     --t-width 8 --g-width 8 --sac-width 8 --model-buffer 1000
   [[ ! -x "$bin/$T" || -f "$ok_out/seed0/policy.bin" ]] || fail "$T tiny run (control)" "no $ok_out/seed0/policy.bin"
+  # Its models reused (phase 1 skipped), and refused where they do not fit.
+  tiny=(--dataset "$F/good-pendulum.hdf5" --model-steps 20 --log-every 10 --epochs 1 --steps-per-epoch 5
+    --rollout-batch 10 --eval-episodes 1 --batch-size 16 --value-width 8 --t-width 8 --g-width 8 --sac-width 8
+    --model-buffer 1000)
+  if [[ -f "$ok_out/seed0/models.bin" ]]; then
+    reuse_out="$work/runs/ok_reuse"
+    accept "tiny run from the tiny run's models" $T --out "$reuse_out" "${tiny[@]}" --models "$ok_out/seed0/models.bin"
+    [[ -f "$reuse_out/seed0/policy.bin" ]] || fail "$T tiny run from models (control)" "no $reuse_out/seed0/policy.bin"
+    o=$(fresh); reject "--models of another width" "transition" "$o" $T --out "$o" "${tiny[@]}" --t-width 16 \
+      --models "$ok_out/seed0/models.bin"
+    o=$(fresh); reject "--models with another target" "another target" "$o" $T --out "$o" "${tiny[@]}" --predict-delta 1 \
+      --models "$ok_out/seed0/models.bin"
+    o=$(fresh); reject "--models of a policy file" "policy.bin" "$o" $T --out "$o" "${tiny[@]}" \
+      --models "$ok_out/seed0/policy.bin"
+  elif [[ -x "$bin/$T" ]]; then
+    fail "$T tiny run (control)" "no $ok_out/seed0/models.bin"
+  fi
   # A dataset made by sdv_make_dataset for Pendulum, given to sdv_train for another environment.
   made="$work/runs/made"
   accept "tiny random dataset" $M --kind random --steps 300 --behavior-episodes 1 --out "$made"
   if [[ -f "$made/pendulum-random.hdf5" ]]; then
     o=$(fresh); reject "made pendulum dataset for toy-continuous" "dimensions disagree" "$o" $T --out "$o" \
       --env toy-continuous --preset toy-continuous --dataset "$made/pendulum-random.hdf5"
+    if [[ -f "$ok_out/seed0/models.bin" ]]; then
+      o=$(fresh); reject "--models fitted to other data" "normaliser differs" "$o" $T --out "$o" \
+        --dataset "$made/pendulum-random.hdf5" "${tiny[@]:2}" --models "$ok_out/seed0/models.bin"
+    fi
   elif [[ -x "$bin/$M" ]]; then
     fail "$M tiny random dataset (control)" "no $made/pendulum-random.hdf5"
   fi

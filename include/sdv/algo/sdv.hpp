@@ -68,6 +68,35 @@ data::ReplayBuffer<S> to_buffer(const data::Dataset& d, const data::Normalizer<S
   return b;
 }
 
+/// The state normaliser a pipeline fits to `dataset` under `cfg` (identity without normalisation).
+template <class S>
+data::Normalizer<S> state_normalizer(const SdvConfig& cfg, const data::Dataset& dataset) {
+  return cfg.normalize_states ? data::Normalizer<S>::fit(dataset.observations) : data::Normalizer<S>(dataset.obs_dim());
+}
+
+/// Throws InvalidArgument (naming `where`) unless `given` can stand in for `expected`: the same
+/// target (absolute or delta), architectures and state normaliser, i.e. fitted to the same data
+/// with the same model settings.
+template <class S>
+void check_models_match(const SdvModels<S>& expected, const SdvModels<S>& given, const std::string& where) {
+  auto target = [](bool delta) { return delta ? "delta next state" : "absolute next state"; };
+  require(given.cfg.predict_delta == expected.cfg.predict_delta, "models predict another target", where,
+          target(expected.cfg.predict_delta), target(given.cfg.predict_delta));
+  require(given.transition.net().describe() == expected.transition.net().describe(),
+          "transition model architecture differs", where, expected.transition.net().describe(),
+          given.transition.net().describe());
+  require(given.guidance.net().describe() == expected.guidance.net().describe(), "guidance model architecture differs",
+          where, expected.guidance.net().describe(), given.guidance.net().describe());
+  const auto& a = expected.state_norm;
+  const auto& b = given.state_norm;
+  if (a.dim() != b.dim() || a.mean() != b.mean() || a.stddev() != b.stddev())
+    throw InvalidArgument("models were fitted to other data: their state normaliser differs from this dataset's", where,
+                          "mean[0] " + to_text(a.dim() ? a.mean()(0) : S(0)) + ", std[0] " +
+                              to_text(a.dim() ? a.stddev()(0) : S(0)),
+                          "mean[0] " + to_text(b.dim() ? b.mean()(0) : S(0)) + ", std[0] " +
+                              to_text(b.dim() ? b.stddev()(0) : S(0)));
+}
+
 template <envs::Environment Env, class Termination, class S = float>
 class SdvPipeline {
  public:
@@ -91,9 +120,7 @@ class SdvPipeline {
       require(m > 0, "cannot scale rewards by their maximum: all rewards are 0", "SdvPipeline", "a non-zero reward", "0");
       reward_scale_.scale = 1.0 / m;
     }
-    data::Normalizer<S> norm = cfg_.normalize_states ? data::Normalizer<S>::fit(dataset.observations)
-                                                     : data::Normalizer<S>(dataset.obs_dim());
-    models_ = SdvModels<S>(cfg_.models, std::move(norm), rng_init_);
+    models_ = SdvModels<S>(cfg_.models, state_normalizer<S>(cfg_, dataset), rng_init_);
     trainer_ = std::make_unique<ModelTrainer<S>>(cfg_, models_, rng_init_);
     sac_ = rl::Sac<S>(cfg_.sac, rng_init_);
     if (cfg_.variant == Variant::Bc)
@@ -134,6 +161,20 @@ class SdvPipeline {
   bool uses_values() const { return trainer_->uses_values(); }
   ModelTrainer<S>& model_trainer() { return *trainer_; }
   const data::ReplayBuffer<S>& real_buffer() const { return *real_; }
+
+  /// Starts from models fitted earlier instead of running phase 1: the paper's per-task grid
+  /// (f, lambda, k) is all phase 2, so one fit can serve a whole sweep. `m` must match this
+  /// pipeline's models (see check_models_match). Before any training only.
+  void use_models(const SdvModels<S>& m) {
+    require(model_steps_done_ == 0 && epochs_done_ == 0, "models can only be replaced before training",
+            "SdvPipeline::use_models", "a fresh pipeline",
+            to_text(model_steps_done_) + " model steps, " + to_text(epochs_done_) + " epochs done");
+    require(cfg_.variant != Variant::Bc, "behaviour cloning uses no models", "SdvPipeline::use_models");
+    check_models_match(models_, m, "SdvPipeline::use_models");
+    models_.transition = m.transition;
+    models_.guidance = m.guidance;
+    model_steps_done_ = cfg_.model_steps;
+  }
 
   /// Phase 1 (Algorithm 1, lines 2-8). `on_log` gets a row every log_every steps.
   void train_models(const std::function<void(const ModelLogRow&)>& on_log = {}) {
