@@ -128,6 +128,8 @@ def run_dir(a, task, variant, seed):
 
 
 def seed_report(a, task, variant, seed):
+    if getattr(a, "accepted", None) is not None and (task, variant, seed) not in a.accepted:
+        return None  # a run with other settings, or one that failed: not in the table
     path = os.path.join(run_dir(a, task, variant, seed), f"seed{seed}", "report.json")
     if not os.path.exists(path):
         return None
@@ -137,19 +139,26 @@ def seed_report(a, task, variant, seed):
 
 def one_run(a, task, variant, seed, dataset):
     d = run_dir(a, task, variant, seed)
-    if seed_report(a, task, variant, seed) is not None:
-        return task, variant, seed, "done before", 0.0
     train = os.path.join(a.bin_dir, "sdv_train")
-    if os.path.exists(os.path.join(d, "args.txt")):
-        cmd, how = [train, "--resume", d], "resumed"
-    else:
-        env, _ = split_task(task)
-        cmd = [train, "--env", env, "--dataset", dataset, "--preset", task, "--variant", variant,
+    env, _ = split_task(task)
+    fresh = [train, "--env", env, "--dataset", dataset, "--preset", task, "--variant", variant,
                "--seeds", str(seed), "--out", d, "--threads", "1",
                "--model-steps", str(a.model_steps), "--epochs", str(a.epochs),
                "--steps-per-epoch", str(a.steps_per_epoch), "--rollout-batch", str(a.rollout_batch),
                "--eval-episodes", str(a.eval_episodes), "--model-lr", repr(a.model_lr)]
-        how = "ran"
+    args_txt = os.path.join(d, "args.txt")
+    if os.path.exists(args_txt):
+        # A run directory is resumed only with the settings it was started with: a changed budget
+        # or binary directory must not mix into the table.
+        with open(args_txt) as f:
+            started = f.read().split("\n")[:-1]
+        if started != fresh[1:]:
+            return task, variant, seed, f"FAILED ({d} was started with other settings, see its args.txt: remove it or use another --out)", 0.0
+        if seed_report(a, task, variant, seed) is not None:
+            return task, variant, seed, "done before", 0.0
+        cmd, how = [train, "--resume", d], "resumed"
+    else:
+        cmd, how = fresh, "ran"
     if a.dry_run:
         print(" ".join(cmd))
         return task, variant, seed, "dry run", 0.0
@@ -276,11 +285,14 @@ def main():
     todo = [(t, v, s) for t in tasks for v in variants for s in seeds]
     log(f"{len(todo)} runs, {a.jobs} at a time -> {a.out}")
     failed = 0
+    a.accepted = set()
     with ThreadPoolExecutor(max_workers=a.jobs) as pool:
         futures = [pool.submit(one_run, a, t, v, s, datasets[t]) for t, v, s in todo]
         for i, fut in enumerate(futures, 1):
             t, v, s, how, secs = fut.result()
             failed += how.startswith("FAILED")
+            if not how.startswith("FAILED"):
+                a.accepted.add((t, v, s))
             rep = seed_report(a, t, v, s)
             score = f", score {score_of(rep, a.last):.1f}" if rep else ""
             log(f"{i}/{len(todo)} {t} {v} seed {s}: {how} ({secs / 60:.1f} min{score})")
