@@ -374,7 +374,7 @@ if [[ $have_hdf5 -eq 1 ]]; then
     reuse_out="$work/runs/ok_reuse"
     accept "tiny run from the tiny run's models" $T --out "$reuse_out" "${tiny[@]}" --models "$ok_out/seed0/models.bin"
     [[ -f "$reuse_out/seed0/policy.bin" ]] || fail "$T tiny run from models (control)" "no $reuse_out/seed0/policy.bin"
-    o=$(fresh); reject "--models of another width" "transition" "$o" $T --out "$o" "${tiny[@]}" --t-width 16 \
+    o=$(fresh); reject "--models of another width" "architecture in file differs" "$o" $T --out "$o" "${tiny[@]}" --t-width 16 \
       --models "$ok_out/seed0/models.bin"
     o=$(fresh); reject "--models with another target" "another target" "$o" $T --out "$o" "${tiny[@]}" --predict-delta 1 \
       --models "$ok_out/seed0/models.bin"
