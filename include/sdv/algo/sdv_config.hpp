@@ -120,8 +120,12 @@ inline const std::map<std::string, TaskPreset>& task_presets() {
       {"halfcheetah-medium", {0.8, 0.5, 1, true}},
       {"hopper-medium", {0.1, 5.0, 1, true}},
       {"walker2d-medium", {0.8, 1.0, 1, true}},
-      // Built-in tasks. Pendulum's budget is cut so the quickstart runs in minutes.
-      {"pendulum-medium-replay", {0.5, 1.0, 5, false}},
+      // Built-in tasks. Pendulum's budget is cut so the quickstart runs in minutes. lambda for
+      // medium-replay picked from the paper's grid values 0.5 and 1 on seeds 3-5 (20 evaluation
+      // episodes; the quickstart reports seeds 0-2): SDV 99.6 at 0.5, 99.2 at 1, SDV-n 99.5.
+      // Pendulum's model is accurate, so the penalty mostly biases the policy towards the
+      // behaviour's actions; the smaller weight costs less.
+      {"pendulum-medium-replay", {0.5, 0.5, 5, false}},
       {"pendulum-medium", {0.5, 1.0, 5, false}},
       {"pendulum-random", {0.5, 1.0, 5, false}},
       {"toy-discrete", {0.5, 1.0, 5, false}},
