@@ -14,6 +14,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <utility>
 
 using namespace sdv;
 
@@ -404,6 +405,19 @@ TEST(BehaviorCloning, PipelineVariantTrainsTheActorOnlyAndResumesBitwise) {
   std::filesystem::remove(path + ".prev");
 }
 
+namespace {
+/// The message of the E that f throws, or `none` if it throws none.
+template <class E, class F>
+std::string error_message(F&& f, const std::string& none) {
+  try {
+    f();
+  } catch (const E& e) {
+    return e.what();
+  }
+  return none;
+}
+}  // namespace
+
 TEST(Pipeline, PretrainedModelsGiveTheSamePhaseTwoAsFittingThem) {
   const auto d = bad_input::tiny_pendulum_data(64);
   auto cfg = bad_input::tiny_config(4);
@@ -427,21 +441,13 @@ TEST(Pipeline, PretrainedModelsGiveTheSamePhaseTwoAsFittingThem) {
   auto other = bad_input::tiny_pendulum_data(64);
   other.observations.row(2).array() += 1.0;
   bad_input::TinyPipeline elsewhere(cfg, other, envs::Pendulum(), envs::Pendulum::termination());
-  try {
-    elsewhere.use_models(models);
-    ADD_FAILURE() << "models of other data were accepted";
-  } catch (const InvalidArgument& e) {
-    EXPECT_NE(std::string(e.what()).find("normaliser differs"), std::string::npos) << e.what();
-  }
+  const std::string other_data = error_message<InvalidArgument>([&] { elsewhere.use_models(models); }, "accepted");
+  EXPECT_NE(other_data.find("normaliser differs"), std::string::npos) << other_data;
   auto wide = cfg;
   wide.models.transition_width = 16;
   bad_input::TinyPipeline wider(wide, d, envs::Pendulum(), envs::Pendulum::termination());
-  try {
-    wider.use_models(models);
-    ADD_FAILURE() << "a model of another width was accepted";
-  } catch (const InvalidArgument& e) {
-    EXPECT_NE(std::string(e.what()).find("transition model architecture differs"), std::string::npos) << e.what();
-  }
+  const std::string other_width = error_message<InvalidArgument>([&] { wider.use_models(models); }, "accepted");
+  EXPECT_NE(other_width.find("transition model architecture differs"), std::string::npos) << other_width;
   auto bc = cfg;
   bc.apply_variant(algo::Variant::Bc);
   bad_input::TinyPipeline cloning(bc, d, envs::Pendulum(), envs::Pendulum::termination());
@@ -453,12 +459,7 @@ TEST(Pipeline, PretrainedModelsGiveTheSamePhaseTwoAsFittingThem) {
 namespace {
 template <class F>
 std::string divergence_message(F&& f) {
-  try {
-    f();
-  } catch (const DivergenceError& e) {
-    return e.what();
-  }
-  return "no DivergenceError";
+  return error_message<DivergenceError>(std::forward<F>(f), "no DivergenceError");
 }
 }  // namespace
 
