@@ -23,6 +23,14 @@ data::TransitionBatch<float> random_batch(Index n) {
   return b;
 }
 
+// Matrix-product FLOPs of a training pass: the forward, dW (as many again) and dX (all layers but
+// the first, whose input gradient nobody needs).
+double train_flops_per_sample(const nn::Mlp<float>& net) {
+  const double fwd = net.forward_flops_per_sample();
+  const double first = 2.0 * net.sizes()[0] * net.sizes()[1];
+  return fwd + fwd + (fwd - first);
+}
+
 void BM_SdvModelStep(benchmark::State& state) {
   bench::set_threads(static_cast<int>(state.range(0)));
   auto cfg = algo::make_config(kObs, kAct, "hopper-medium");
@@ -35,6 +43,33 @@ void BM_SdvModelStep(benchmark::State& state) {
     auto row = trainer.step(batch);
     benchmark::DoNotOptimize(row);
   }
+  // What one step multiplies: V trained on s (fwd+bwd), V at s' and again at s after its update;
+  // Q trained; Q target at (s, a) before and after its Polyak update; T and g trained. Two heads
+  // each for V, Q and the Q target.
+  const auto& vl = *trainer.values();
+  const double v_fwd = vl.v(0).forward_flops_per_sample(), q_fwd = vl.q(0).forward_flops_per_sample();
+  const double per_sample = 2 * (train_flops_per_sample(vl.v(0)) + 2 * v_fwd) +
+                            2 * (train_flops_per_sample(vl.q(0)) + 2 * q_fwd) +
+                            train_flops_per_sample(models.transition.net()) +
+                            train_flops_per_sample(models.guidance.net());
+  state.counters["GFLOPs"] = benchmark::Counter(per_sample * static_cast<double>(cfg.batch_size) * 1e-9,
+                                                benchmark::Counter::kIsIterationInvariantRate);
+}
+
+// The ceiling for both workloads above: the same GEMM kernel and packing buffers on a 256 x 256
+// weight times a 256-column batch (the shape of every hidden layer), nothing else. A workload's
+// FLOPs divided by this rate is the fastest it could run on this machine with this kernel.
+void BM_GemmPeak(benchmark::State& state) {
+  const Index n = 256;
+  Matrix<float> w = Matrix<float>::Random(n, n), x = Matrix<float>::Random(n, n), z(n, n);
+  nn::GemmArena<float> arena;
+  arena.reserve(n, n, n);
+  for (auto _ : state) {
+    arena.gemm<Eigen::ColMajor, Eigen::ColMajor>(n, n, n, w.data(), n, x.data(), n, z.data(), n, false);
+    benchmark::DoNotOptimize(z.data());
+    benchmark::ClobberMemory();
+  }
+  state.counters["GFLOPs"] = benchmark::Counter(2.0 * n * n * n * 1e-9, benchmark::Counter::kIsIterationInvariantRate);
 }
 
 void BM_Rollout(benchmark::State& state) {
@@ -58,12 +93,14 @@ void BM_Rollout(benchmark::State& state) {
     auto st = rollout.run(actor, starts, model_buffer, rng);
     benchmark::DoNotOptimize(st);
   }
-  // Forward FLOPs of actor, T and g over 50 000 states.
-  const double per_state = 2.0 * ((17 * 256 + 256 * 256 + 256 * 12) + (23 * 256 + 2 * 256 * 256 + 256 * 18) +
-                                  (17 * 256 + 256 * 256 + 256 * 17));
-  state.counters["GFLOPs"] = benchmark::Counter(per_state * 50000 * 1e-9, benchmark::Counter::kIsIterationInvariantRate);
+  // Forward FLOPs of actor, T and g over the start states.
+  const double per_state = actor.net().forward_flops_per_sample() + models.transition.net().forward_flops_per_sample() +
+                           models.guidance.net().forward_flops_per_sample();
+  state.counters["GFLOPs"] = benchmark::Counter(per_state * static_cast<double>(rc.num_starts) * 1e-9,
+                                                benchmark::Counter::kIsIterationInvariantRate);
 }
 }  // namespace
 
 BENCHMARK(BM_SdvModelStep)->Apply(bench::thread_args);
 BENCHMARK(BM_Rollout)->Apply(bench::thread_args);
+BENCHMARK(BM_GemmPeak)->Unit(benchmark::kMicrosecond);
