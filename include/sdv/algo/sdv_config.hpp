@@ -157,11 +157,14 @@ inline SdvConfig make_config(Index obs_dim, Index act_dim, const std::string& pr
       // A budget for minutes, not hours: fewer, faster model steps (lr 1e-3: at 1e-4 the learned
       // log-std moves too little in a few thousand steps and the models' samples stay noisy),
       // rewards in [-1, 0] so that exp(alpha * A) does not saturate at alpha = 10, and a short
-      // policy phase (SAC solves Pendulum in ~5 000 steps).
+      // policy phase. SAC solves Pendulum in ~5 000 online steps, but in the learned MDP some
+      // seeds take longer: at 12 epochs SDV's seed 4 was still swinging between 60 and 90 (final
+      // 68.5); from epoch 13 on it stayed at 90-98. 16 epochs leave that margin and keep the
+      // quickstart (6 runs on 2 cores) near 8 minutes; 20 took 9.3.
       c.model_steps = 4000;
       c.model_lr = 1e-3;
       c.reward_scaling = RewardScaling::MaxAbs;
-      c.epochs = 12;
+      c.epochs = 16;
       c.rollout.num_starts = 5000;
       c.model_buffer_capacity = 200000;
     }
