@@ -142,10 +142,10 @@ def one_run(a, task, variant, seed, dataset):
     train = os.path.join(a.bin_dir, "sdv_train")
     env, _ = split_task(task)
     fresh = [train, "--env", env, "--dataset", dataset, "--preset", task, "--variant", variant,
-               "--seeds", str(seed), "--out", d, "--threads", "1",
-               "--model-steps", str(a.model_steps), "--epochs", str(a.epochs),
-               "--steps-per-epoch", str(a.steps_per_epoch), "--rollout-batch", str(a.rollout_batch),
-               "--eval-episodes", str(a.eval_episodes), "--model-lr", repr(a.model_lr)]
+             "--seeds", str(seed), "--out", d, "--threads", "1",
+             "--model-steps", str(a.model_steps), "--epochs", str(a.epochs),
+             "--steps-per-epoch", str(a.steps_per_epoch), "--rollout-batch", str(a.rollout_batch),
+             "--eval-episodes", str(a.eval_episodes), "--model-lr", repr(a.model_lr)]
     args_txt = os.path.join(d, "args.txt")
     if os.path.exists(args_txt):
         # A run directory is resumed only with the settings it was started with: a changed budget

@@ -122,7 +122,8 @@ inline const std::map<std::string, TaskPreset>& task_presets() {
       {"walker2d-medium", {0.8, 1.0, 1, true}},
       // Built-in tasks. Pendulum's budget is cut so the quickstart runs in minutes. lambda for
       // medium-replay picked from the paper's grid values 0.5 and 1 on seeds 3-5 (20 evaluation
-      // episodes; the quickstart reports seeds 0-2): SDV 99.6 at 0.5, 99.2 at 1, SDV-n 99.5.
+      // episodes, at the former 12-epoch budget; the quickstart reports seeds 0-2): SDV 99.6 at 0.5,
+      // 99.2 at 1, SDV-n 99.5.
       // Pendulum's model is accurate, so the penalty mostly biases the policy towards the
       // behaviour's actions; the smaller weight costs less.
       {"pendulum-medium-replay", {0.5, 0.5, 5, false}},
