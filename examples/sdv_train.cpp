@@ -55,7 +55,7 @@ void declare(io::Cli& cli) {
       .option("threads", "1", "threads for batched maths")
       .option("checkpoint-every", "10000", "gradient steps between checkpoints (each phase also saves at its end)")
       .option("resume", "", "continue the run in this output directory (other flags come from its args.txt)")
-      .option("models", "", "skip phase 1: start from this models.bin of an earlier run on the same dataset with the "
+      .option("models", "", "skip phase 1: start from this models.bin (or fit.bin) of an earlier run on the same dataset with the "
                             "same model settings (e.g. to sweep --f, --lambda, --k)")
       // phase 1
       .option("model-steps", "", "phase-1 gradient steps (spec: 500000)")
@@ -255,9 +255,11 @@ std::vector<std::uint64_t> parse_seeds(const std::string& s) {
   return out;
 }
 
-std::string config_json(const algo::SdvConfig& c, const std::string& preset, const std::string& dataset) {
+std::string config_json(const algo::SdvConfig& c, const std::string& preset, const std::string& dataset,
+                        const std::string& checksum) {
   using io::Json;
   return Json::object({{"preset", Json::str(preset)}, {"dataset", Json::str(dataset)},
+                       {"dataset_checksum", Json::str(checksum)},
                        {"variant", Json::str(algo::to_string(c.variant))}, {"seed", Json::num(static_cast<double>(c.seed))},
                        {"model_steps", Json::num(static_cast<double>(c.model_steps))}, {"batch_size", Json::num(static_cast<double>(c.batch_size))},
                        {"alpha", Json::num(c.alpha)}, {"w_max", Json::num(c.w_max)}, {"model_lr", Json::num(c.model_lr)},
@@ -324,7 +326,10 @@ int train(const io::Cli& cli, Env env, Term term, bool resuming, const std::vect
                             "no --models with --variant bc", path);
     Rng unused(0);
     pretrained.emplace(base.models, data::Normalizer<float>(env.obs_dim()), unused);
-    nn::load_parameters(path, *pretrained, "sdv_models");
+    if (io::is_fit_file(path))  // another run's phase-1 fit (fit.bin) holds its models too
+      io::read_fit_file(path, [&](BinaryReader& r) { algo::read_fit_models(r, *pretrained); });
+    else
+      nn::load_parameters(path, *pretrained, "sdv_models");
   }
   data::Dataset ds;
   std::string source;
@@ -375,6 +380,10 @@ int train(const io::Cli& cli, Env env, Term term, bool resuming, const std::vect
     for (const auto& x : args) text += x + '\n';
     write_file_atomically((out / "args.txt").string(), text);
   }
+  // Which data the run saw, by content: the same file name can hold other data (sdv_make_dataset's
+  // SAC is bitwise reproducible per CPU and backend, not across them), and the sweep tool's table
+  // must not mix runs of different data.
+  const std::string checksum = ds.metadata.checksum.empty() ? data::content_checksum(ds) : ds.metadata.checksum;
   std::vector<std::string> seed_reports;
   for (std::uint64_t seed : seeds) {
     algo::SdvConfig cfg = base;
@@ -388,7 +397,7 @@ int train(const io::Cli& cli, Env env, Term term, bool resuming, const std::vect
       continue;
     }
     fs::create_directories(dir);
-    std::ofstream(dir / "config.json") << config_json(cfg, preset, source);
+    std::ofstream(dir / "config.json") << config_json(cfg, preset, source, checksum);
     algo::SdvPipeline<Env, Term> run(cfg, ds, env, term);
     const std::string ckpt = (dir / "checkpoint.bin").string();
     std::string last_good = "none";
@@ -403,6 +412,25 @@ int train(const io::Cli& cli, Env env, Term term, bool resuming, const std::vect
       std::printf("[%7.1fs] seed %llu resumed from %s (model step %lld, epoch %lld)\n", elapsed(),
                   static_cast<unsigned long long>(seed), last_good.c_str(), static_cast<long long>(run.model_steps_done()),
                   static_cast<long long>(run.epochs_done()));
+    }
+    // A phase-1 fit without a checkpoint: the sweep tool restores these from a results folder
+    // (sdv_sweep archive keeps them, about 1 MB each), so that a run whose machine and run
+    // directory were lost starts phase 2 at once, as the uninterrupted run would have.
+    const std::string fit = (dir / "fit.bin").string();
+    if (resuming && !resumed && fs::exists(fit)) {
+      try {
+        io::load_fit(fit, run);
+        resumed = true;
+        std::printf("[%7.1fs] seed %llu starts phase 2 from the phase-1 fit %s (phase 1 ended at model step %lld)\n",
+                    elapsed(), static_cast<unsigned long long>(seed), fit.c_str(),
+                    static_cast<long long>(run.model_steps_done()));
+      } catch (const IoError& e) {
+        if (run.model_steps_done() != 0) throw;  // read in part: this pipeline cannot start afresh
+        std::printf("[%7.1fs] seed %llu: the phase-1 fit %s cannot be used (%s); it is kept as %s.unusable and "
+                    "phase 1 runs again\n", elapsed(), static_cast<unsigned long long>(seed), fit.c_str(), e.what(),
+                    fit.c_str());
+        fs::rename(fit, fit + ".unusable");
+      }
     }
     if (pretrained && !resumed) {
       run.use_models(*pretrained);
@@ -473,8 +501,11 @@ int train(const io::Cli& cli, Env env, Term term, bool resuming, const std::vect
       });
     }
     if (run.stopped()) return interrupted();
-    if (cfg.variant != algo::Variant::Bc)  // BC fits no models
+    if (cfg.variant != algo::Variant::Bc) {  // BC fits no models
       nn::save_parameters((dir / "models.bin").string(), run.models(), "sdv_models");
+      // Not for --models runs: their value diagnostics would describe untrained networks.
+      if (!pretrained) io::save_fit(fit, run);
+    }
     {
       const std::vector<std::string> cols = {"epoch", "step", "return", "return_std", "normalised_score", "critic_loss", "actor_loss",
                          "alpha", "entropy", "q_mean", "rollout_transitions", "rollout_terminated", "rollout_reward",

@@ -63,3 +63,34 @@ grep -q "interrupted: checkpoint" "$work/int.log"
 "$bin/sdv_train" --resume "$work/int" >> "$work/int.log"
 cmp "$work/ref/seed0/policy.bin" "$work/int/seed0/policy.bin"
 echo "SIGINT: checkpoint saved, exit 130, resumed run bitwise identical"
+
+# A phase-1 fit without a checkpoint (what sdv_sweep restores from a results folder when a run's
+# machine was lost): the run starts phase 2 at once and ends bitwise identical; its report keeps
+# phase 1's value diagnostics. A fit that does not fit (here: corrupt) is set aside, phase 1
+# runs again, and the result is still identical.
+[ -f "$work/ref/seed0/fit.bin" ] || { echo "no fit.bin written after phase 1"; exit 1; }
+for case in fit badfit; do
+  mkdir -p "$work/$case/seed0"
+  awk -v from="$work/ref" -v to="$work/$case" '{ print ($0 == from ? to : $0) }' "$work/ref/args.txt" > "$work/$case/args.txt"
+  cp "$work/ref/seed0/fit.bin" "$work/ref/seed0/models.csv" "$work/$case/seed0/"
+done
+printf 'x' | dd of="$work/badfit/seed0/fit.bin" bs=1 seek=40 conv=notrunc 2> /dev/null
+"$bin/sdv_train" --resume "$work/fit" > "$work/fit.log"
+grep -q "starts phase 2 from the phase-1 fit" "$work/fit.log" || { echo "fit: not used"; cat "$work/fit.log"; exit 1; }
+if grep -q " models .*eta" "$work/fit.log"; then echo "fit: phase 1 ran again"; exit 1; fi
+cmp "$work/ref/seed0/policy.bin" "$work/fit/seed0/policy.bin"
+diag() { grep -o '"phase1_diagnostics": {[^}]*}' "$1" | tr -d ' \n'; grep -o '"phase1_steps": [0-9]*' "$1"; }
+[ "$(diag "$work/ref/seed0/report.json")" = "$(diag "$work/fit/seed0/report.json")" ] ||
+  { echo "fit: phase-1 diagnostics differ"; diag "$work/ref/seed0/report.json"; diag "$work/fit/seed0/report.json"; exit 1; }
+cmp "$work/ref/seed0/models.csv" "$work/fit/seed0/models.csv"
+"$bin/sdv_train" --resume "$work/badfit" > "$work/badfit.log"
+grep -q "cannot be used" "$work/badfit.log" || { echo "badfit: no warning"; cat "$work/badfit.log"; exit 1; }
+[ -f "$work/badfit/seed0/fit.bin.unusable" ] || { echo "badfit: not set aside"; exit 1; }
+cmp "$work/ref/seed0/policy.bin" "$work/badfit/seed0/policy.bin"
+echo "phase-1 fit: phase 2 from it bitwise identical; an unusable fit is set aside and phase 1 redone"
+
+# --models takes a fit.bin as it takes a models.bin.
+"$bin/sdv_train" "${flags[@]}" --models "$work/ref/seed0/fit.bin" --out "$work/frommodels" > "$work/frommodels.log"
+cmp "$work/ref/seed0/policy.bin" "$work/frommodels/seed0/policy.bin"
+[ ! -f "$work/frommodels/seed0/fit.bin" ] || { echo "--models run wrote a fit"; exit 1; }
+echo "--models FIT: bitwise identical phase 2"

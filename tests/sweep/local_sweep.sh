@@ -9,6 +9,8 @@
 #     the same results.md and results.csv, and every run bitwise identical to the reference;
 #  4. a run directory of another sweep, or made with other settings, is refused, naming it;
 #  5. a run that fails is marked failed with its log tail and does not stop the others;
+#     a lost machine: runs finished in the sweep's archive are done, unfinished ones restart from
+#     their archived phase-1 fit, bitwise identical;
 #  6. benchmarks/mujoco_results.py (a preset over the tool) takes over an earlier run directory
 #     and builds its table with `collect`.
 # usage: local_sweep.sh BIN_DIR WORK_DIR
@@ -182,6 +184,8 @@ resumes=$(cat cut/runs/*/*/*/run.log | grep -c "resumed from" || true)
 say "interrupted sweep done: $interrupts checkpoints on SIGTERM, $resumes resumes"
 [ "$resumes" -ge 1 ] || fail "no run was ever resumed: the kills missed the runs"
 cmp ref/results.md cut/results.md || fail "results.md differs"
+grep -q "^  - pendulum-medium-replay: fnv1a64:[0-9a-f]\{16\} (SDV s0, " ref/results.md ||
+  { cat ref/results.md; fail "results.md does not name the runs' dataset checksum"; }
 cmp ref/results.csv cut/results.csv || fail "results.csv differs"
 for f in $(cd ref && find runs -path '*/seed*/policy.bin'); do
   cmp "ref/$f" "cut/$f" || fail "$f differs"
@@ -212,14 +216,14 @@ rc=0; "$py" "$tool" local partial.sweep --out partial --only 'pendulum-medium/*'
 echo "--only: chosen runs only; a missing dataset of a chosen run refused: $(head -n 1 err.txt)"
 
 # models-from: SDV-b takes SDV-n's phase-1 models (same task, settings, seed). With 2 workers
-# both start at once; SDV-b's waits until SDV-n has written its models.bin, then skips phase 1.
+# both start at once; SDV-b's waits until SDV-n has written its phase-1 fit, then skips phase 1.
 sweep_text shared-test < /dev/null | sed -e 's/^variants = .*/variants = sdv-n sdv-b/' -e 's/^seeds = .*/seeds = 0/' \
   -e 's/^datasets = generate/datasets = partial_ds/' > shared.sweep
 echo "models-from = sdv-b:sdv-n" >> shared.sweep
 "$py" "$tool" local shared.sweep --out shared -j 2 > shared.log 2>&1 || { cat shared.log; fail "models-from sweep"; }
-giver=shared/runs/pendulum-medium-replay/sdv-n/s0/seed0/models.bin
+giver=shared/runs/pendulum-medium-replay/sdv-n/s0/seed0/fit.bin
 grep -qx -- "$PWD/$giver" shared/runs/pendulum-medium-replay/sdv-b/s0/args.txt ||
-  { cat shared/runs/pendulum-medium-replay/sdv-b/s0/args.txt; fail "models-from: SDV-b was not given SDV-n's models.bin"; }
+  { cat shared/runs/pendulum-medium-replay/sdv-b/s0/args.txt; fail "models-from: SDV-b was not given SDV-n's phase-1 fit"; }
 grep -q '"phase1_steps": 0,' shared/runs/pendulum-medium-replay/sdv-b/s0/seed0/report.json ||
   fail "models-from: SDV-b fitted models of its own"
 grep -q '"v_mean": null,' shared/runs/pendulum-medium-replay/sdv-b/s0/seed0/report.json ||
@@ -233,6 +237,42 @@ for bad in "sdv-b:sdv|alpha 0, sdv with alpha 10" "sdv-n:sdv-b|list sdv-b before
     fail "models-from = ${bad%%|*}: exit $rc, $(cat err.txt)"
 done
 echo "models-from: SDV-b ran on SDV-n's models (phase 1 skipped); bad pairs refused: $(head -n 1 err.txt)"
+
+# A lost machine (its run directories gone with it): the sweep's archive keeps each finished run
+# and the phase-1 fit of each run past phase 1, so nothing archived is done again. A run stopped
+# in phase 2 and archived restarts from its fit on the "new machine" and ends bitwise identical
+# to the uninterrupted reference; once finished and archived it counts as done there.
+sweep_text local-test < /dev/null | sed -e 's/^datasets = generate/datasets = partial_ds/' > lost.sweep
+echo "archive = lost_archive" >> lost.sweep
+lost_run=lost/runs/pendulum-medium-replay/sdv/s0
+"$py" "$tool" local lost.sweep --out lost --only 'pendulum-medium-replay/sdv/s0' > lost1.log 2>&1 &
+pid=$!
+for _ in $(seq 1 1200); do [ -f "$lost_run/seed0/fit.bin" ] && break; sleep 0.05; done
+[ -f "$lost_run/seed0/fit.bin" ] || { kill "$pid"; cat lost1.log; fail "lost machine: no fit.bin after phase 1"; }
+kill -TERM "$pid"
+rc=0; wait "$pid" || rc=$?
+[ "$rc" -eq 130 ] && [ ! -f "$lost_run/seed0/report.json" ] || { cat lost1.log; fail "lost machine: SIGTERM in phase 2: exit $rc"; }
+"$py" "$tool" archive lost.sweep --out lost > archive1.log
+[ -f "lost_archive/runs/pendulum-medium-replay/sdv/s0/seed0/fit.bin" ] &&
+  [ ! -f "lost_archive/runs/pendulum-medium-replay/sdv/s0/seed0/report.json" ] ||
+  { cat archive1.log; fail "lost machine: the unfinished run's fit was not archived"; }
+grep -q "archived 0 finished run(s) and 1 phase-1 fit(s)" archive1.log || { cat archive1.log; fail "archive count"; }
+rm -rf lost
+"$py" "$tool" local lost.sweep --out lost --only 'pendulum-medium-replay/sdv/s0' > lost2.log 2>&1 || { cat lost2.log; fail "lost machine: rerun"; }
+grep -q "phase-1 fit restored from" "$lost_run/run.log" && grep -q "starts phase 2 from the phase-1 fit" "$lost_run/run.log" ||
+  { cat "$lost_run/run.log"; fail "lost machine: the run did not start from its archived fit"; }
+cmp ref/runs/pendulum-medium-replay/sdv/s0/seed0/policy.bin "$lost_run/seed0/policy.bin" ||
+  fail "lost machine: the run restarted from its fit differs from the uninterrupted reference"
+"$py" "$tool" archive lost.sweep --out lost > archive2.log
+[ -f "lost_archive/runs/pendulum-medium-replay/sdv/s0/seed0/report.json" ] &&
+  [ ! -f "lost_archive/runs/pendulum-medium-replay/sdv/s0/seed0/fit.bin" ] ||
+  { cat archive2.log; fail "lost machine: a finished run keeps its report and drops its fit"; }
+rm -rf lost
+"$py" "$tool" local lost.sweep --out lost --only 'pendulum-medium-replay/sdv/s0' > lost3.log 2>&1
+grep -q "1 runs, 1 finished before, 0 to run" lost3.log || { cat lost3.log; fail "lost machine: an archived run ran again"; }
+"$py" "$tool" status lost.sweep --out lost > status_lost.txt
+grep -q "done .*pendulum-medium-replay/sdv/s0 .*archived in" status_lost.txt || { cat status_lost.txt; fail "status of an archived run"; }
+echo "lost machine: finished runs count as done from the archive; an unfinished one restarts from its fit, bitwise identical"
 
 # 4. Refusals: another sweep's directory, and other settings.
 sweep_text other-sweep < /dev/null > other.sweep

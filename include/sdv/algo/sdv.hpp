@@ -105,6 +105,57 @@ void check_models_match(const SdvModels<S>& expected, const SdvModels<S>& given,
                               to_text(b.dim() ? b.stddev()(0) : S(0)));
 }
 
+/// The scalar part of a phase-1 fit file (SdvPipeline::write_fit); the models follow it.
+struct Phase1Fit {
+  std::uint64_t fingerprint = 0;  // the data and the seed (as the checkpoints')
+  std::uint8_t variant = 0;
+  double alpha = 0;
+  std::int64_t model_steps = 0, steps_done = 0, phase1_steps = 0;
+  bool converged = false;
+  double phase1_seconds = 0;
+  Phase1Diagnostics diagnostics;
+
+  void write(BinaryWriter& w) const {
+    w.put<std::uint64_t>(fingerprint);
+    w.put<std::uint8_t>(variant);
+    w.put<double>(alpha);
+    w.put<std::int64_t>(model_steps);
+    w.put<std::int64_t>(steps_done);
+    w.put<std::uint8_t>(converged ? 1 : 0);
+    w.put<std::int64_t>(phase1_steps);
+    w.put<double>(phase1_seconds);
+    const auto& d = diagnostics;
+    for (double x : {d.v_mean, d.q_mean, d.t_at_cap, d.g_at_cap, d.t_rms_error, d.t_mean_std, d.tg_rms, d.t_rms_std})
+      w.put<double>(x);
+  }
+  void read(BinaryReader& r) {
+    fingerprint = r.get<std::uint64_t>("fit.fingerprint");
+    variant = r.get<std::uint8_t>("fit.variant");
+    alpha = r.get<double>("fit.alpha");
+    model_steps = r.get<std::int64_t>("fit.model_steps");
+    steps_done = r.get<std::int64_t>("fit.steps_done");
+    converged = r.get<std::uint8_t>("fit.converged") != 0;
+    phase1_steps = r.get<std::int64_t>("fit.phase1_steps");
+    phase1_seconds = r.get<double>("fit.phase1_seconds");
+    auto& d = diagnostics;
+    for (double* x : {&d.v_mean, &d.q_mean, &d.t_at_cap, &d.g_at_cap, &d.t_rms_error, &d.t_mean_std, &d.tg_rms,
+                      &d.t_rms_std})
+      *x = r.get<double>("fit.diagnostics");
+    if (steps_done < 0 || steps_done > model_steps || phase1_steps != steps_done || !(phase1_seconds >= 0))
+      throw IoError("phase-1 fit counters out of range", r.name(), "0 <= steps done <= model steps",
+                    to_text(steps_done) + " of " + to_text(model_steps) + " model steps");
+  }
+};
+
+/// The models of a phase-1 fit alone (for --models: a fit serves other phase-2 runs as a models
+/// file does). `models` must be built with the fit's architectures.
+template <class S>
+void read_fit_models(BinaryReader& r, SdvModels<S>& models) {
+  Phase1Fit f;
+  f.read(r);
+  models.read(r);
+}
+
 template <envs::Environment Env, class Termination, class S = float>
 class SdvPipeline {
  public:
@@ -187,6 +238,7 @@ class SdvPipeline {
 
   /// Phase 1's diagnostics (see phase1_diagnostics.hpp) for the models and values as they are.
   Phase1Diagnostics phase1_diagnostics() {
+    if (fit_diagnostics_) return *fit_diagnostics_;  // read with a fit: the values were not trained here
     if (!diagnostician_)
       diagnostician_ = std::make_unique<Phase1Diagnostician<S>>(cfg_.models.obs_dim, cfg_.models.act_dim, cfg_.batch_size);
     return diagnostician_->measure(models_, trainer_->values(), cfg_.alpha, cfg_.w_max, *real_,
@@ -451,6 +503,59 @@ class SdvPipeline {
   std::int64_t model_steps_done() const { return model_steps_done_; }
   std::int64_t epochs_done() const { return epochs_done_; }
 
+  /// A phase-1 fit (Phase1Fit and the models): what phase 2 and the report need of a finished
+  /// phase 1, without the value functions and optimiser moments only phase 1 uses (about 1 MB for
+  /// MuJoCo shapes against the checkpoint's 13). Phase 2 draws only on its own random streams, so
+  /// a pipeline that reads the fit and runs phase 2 computes what an uninterrupted run computes,
+  /// bit for bit; phase 1's value diagnostics (mean V and Q, weights at the cap) are stored.
+  void write_fit(BinaryWriter& w) {
+    require(phase1_done() && cfg_.variant != Variant::Bc, "a fit is written after phase 1 of a model-based run",
+            "SdvPipeline::write_fit", "phase 1 done", to_text(model_steps_done_) + " model steps");
+    Phase1Fit f;
+    f.fingerprint = fingerprint_;
+    f.variant = static_cast<std::uint8_t>(cfg_.variant);
+    f.alpha = cfg_.alpha;
+    f.model_steps = cfg_.model_steps;
+    f.steps_done = model_steps_done_;
+    f.converged = phase1_converged_;
+    f.phase1_steps = report_.phase1_steps;
+    f.phase1_seconds = report_.phase1_seconds;
+    f.diagnostics = phase1_diagnostics();
+    f.write(w);
+    models_.write(w);
+  }
+
+  /// Starts a fresh pipeline from a fit written by write_fit for the same data, seed, variant,
+  /// alpha and phase-1 budget (IoError naming the difference otherwise; nothing changes then).
+  void read_fit(BinaryReader& r) {
+    require(model_steps_done_ == 0 && epochs_done_ == 0, "a fit can only be read into a fresh pipeline",
+            "SdvPipeline::read_fit", "a fresh pipeline", to_text(model_steps_done_) + " model steps done");
+    Phase1Fit f;
+    f.read(r);
+    if (f.fingerprint != fingerprint_)
+      throw IoError("phase-1 fit belongs to another dataset or seed", r.name(), "fingerprint " + to_text(fingerprint_),
+                    "fingerprint " + to_text(f.fingerprint));
+    if (f.variant != static_cast<std::uint8_t>(cfg_.variant) || f.alpha != cfg_.alpha || f.model_steps != cfg_.model_steps)
+      throw IoError("phase-1 fit was made with other settings", r.name(),
+                    std::string("variant ") + to_string(cfg_.variant) + ", alpha " + to_text(cfg_.alpha) +
+                        ", model steps " + to_text(cfg_.model_steps),
+                    "variant code " + to_text(int(f.variant)) + ", alpha " + to_text(f.alpha) + ", model steps " +
+                        to_text(f.model_steps));
+    if (f.steps_done < cfg_.model_steps && !f.converged)
+      throw IoError("phase-1 fit of an unfinished phase 1", r.name(), "a finished phase 1",
+                    to_text(f.steps_done) + " of " + to_text(cfg_.model_steps) + " model steps");
+    SdvModels<S> m = models_;
+    m.read(r);
+    check_models_match(models_, m, r.name());
+    models_.transition = std::move(m.transition);
+    models_.guidance = std::move(m.guidance);
+    model_steps_done_ = f.steps_done;
+    phase1_converged_ = f.converged;
+    report_.phase1_steps = f.phase1_steps;
+    report_.phase1_seconds = f.phase1_seconds;
+    fit_diagnostics_ = f.diagnostics;
+  }
+
   /// The evaluation episodes step together: one batched actor call per time step (deterministic
   /// actions, inference precision).
   rl::EvalResult evaluate_policy() {
@@ -593,6 +698,7 @@ class SdvPipeline {
   Phase1Stopper<S> stopper_;
   bool phase1_converged_ = false;
   std::unique_ptr<Phase1Diagnostician<S>> diagnostician_;
+  std::optional<Phase1Diagnostics> fit_diagnostics_;
   SdvReport report_;
 };
 

@@ -31,18 +31,26 @@ void save_checkpoint(const std::string& path, const T& object) {
 template <class T>
 std::string load_checkpoint_or_previous(const std::string& path, T& object);
 
-template <class T>
-void load_checkpoint(const std::string& path, T& object) {
+/// Opens a framed file (checksum, then `magic` and `version`), hands the payload to `read` and
+/// checks that it consumed all of it. `what` names the kind of file in errors.
+template <class F>
+void read_framed_file(const std::string& path, const char (&magic)[8], std::uint32_t version, const char* what, F&& read) {
   BinaryReader r = BinaryReader::from_file(path);
   r.verify_checksum();
-  char magic[8];
-  r.get_bytes(magic, sizeof magic, "magic");
-  if (std::memcmp(magic, kCheckpointMagic, sizeof magic) != 0)
-    throw IoError("not an sdv checkpoint", path, "magic SDVCKPT", "other bytes");
+  char got[8];
+  r.get_bytes(got, sizeof got, "magic");
+  if (std::memcmp(got, magic, sizeof got) != 0)
+    throw IoError(std::string("not an sdv ") + what, path, std::string("magic ") + magic, "other bytes");
   const auto v = r.get<std::uint32_t>("format_version");
-  if (v != kCheckpointVersion) throw IoError("unsupported checkpoint version", path, to_text(kCheckpointVersion), to_text(v));
-  object.read_checkpoint(r);
+  if (v != version) throw IoError(std::string("unsupported ") + what + " version", path, to_text(version), to_text(v));
+  read(r);
   r.expect_end();
+}
+
+template <class T>
+void load_checkpoint(const std::string& path, T& object) {
+  read_framed_file(path, kCheckpointMagic, kCheckpointVersion, "checkpoint",
+                   [&](BinaryReader& r) { object.read_checkpoint(r); });
 }
 
 template <class T>
@@ -59,6 +67,41 @@ std::string load_checkpoint_or_previous(const std::string& path, T& object) {
     }
     return path + ".prev";
   }
+}
+
+/// Phase-1 fit files (SdvPipeline::write_fit): the same framing as checkpoints, their own magic.
+inline constexpr char kFitMagic[8] = {'S', 'D', 'V', 'F', 'I', 'T', '\0', '\0'};
+inline constexpr std::uint32_t kFitVersion = 1;
+
+template <class T>
+void save_fit(const std::string& path, T& object) {
+  BinaryWriter w;
+  w.put_bytes(kFitMagic, sizeof kFitMagic);
+  w.put<std::uint32_t>(kFitVersion);
+  object.write_fit(w);
+  w.finish();
+  write_file_atomically(path, w.bytes());
+}
+
+/// Whether `path` starts like a phase-1 fit (else it may be a models file).
+inline bool is_fit_file(const std::string& path) {
+  std::FILE* f = std::fopen(path.c_str(), "rb");
+  if (!f) return false;
+  char magic[8] = {};
+  const bool ok = std::fread(magic, 1, sizeof magic, f) == sizeof magic && std::memcmp(magic, kFitMagic, sizeof magic) == 0;
+  std::fclose(f);
+  return ok;
+}
+
+/// Opens a fit file, checks its checksum and framing, and hands the payload to `read`.
+template <class F>
+void read_fit_file(const std::string& path, F&& read) {
+  read_framed_file(path, kFitMagic, kFitVersion, "phase-1 fit", read);
+}
+
+template <class T>
+void load_fit(const std::string& path, T& object) {
+  read_fit_file(path, [&](BinaryReader& r) { object.read_fit(r); });
 }
 
 }  // namespace sdv::io
