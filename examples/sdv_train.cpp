@@ -40,6 +40,8 @@ extern "C" void request_stop(int) { g_stop_requested = true; }
 
 /// Exit code of a run interrupted by a signal (after its checkpoint was written).
 constexpr int kInterrupted = 130;
+/// Exit code of a run stopped by the divergence guard (seedK/diverged.json says why).
+constexpr int kDiverged = 3;
 
 void declare(io::Cli& cli) {
   io::declare_compute_flags(cli);
@@ -437,6 +439,47 @@ int train(const io::Cli& cli, Env env, Term term, bool resuming, const std::vect
       std::printf("[%7.1fs] seed %llu starts from the models in %s (phase 1 skipped)\n", elapsed(),
                   static_cast<unsigned long long>(seed), cli.str("models").c_str());
     }
+    // report.json of a finished run; with `extra` fields, diverged.json of a run the divergence
+    // guard stopped (its evaluations so far, and why).
+    auto report_json = [&](const std::vector<std::pair<std::string, std::string>>& extra) {
+      const auto& rep = run.report();
+      using io::Json;
+      std::string phase1 = "null";
+      if (cfg.variant != algo::Variant::Bc) {
+        const algo::Phase1Diagnostics d = run.phase1_diagnostics();  // the models and values phase 2 used
+        // With --models the values were never trained here (models.bin holds T and g only): what
+        // depends on them (mean V and Q, the weights at w_max) would describe untrained networks.
+        const bool values = cli.str("models").empty();
+        const auto value_num = [&](double v) { return values ? Json::num(v) : std::string("null"); };
+        std::string on = cfg.holdout_fraction > 0 ? "T: holdout; values: training sample" : "training sample";
+        if (!values) on += "; models from --models, values not trained in this run (null)";
+        phase1 = Json::object({{"v_mean", value_num(d.v_mean)}, {"q_mean", value_num(d.q_mean)},
+                               {"t_weight_at_cap", value_num(d.t_at_cap)}, {"g_weight_at_cap", value_num(d.g_at_cap)},
+                               {"t_rms_error", Json::num(d.t_rms_error)}, {"t_mean_std", Json::num(d.t_mean_std)},
+                               {"tg_rms", Json::num(d.tg_rms)}, {"t_rms_std", Json::num(d.t_rms_std)},
+                               {"on", Json::str(on)}}, 2);
+      }
+      const std::string phase2 = Json::object({{"alpha", Json::array(rep.epoch_alpha)},
+                                               {"q_mean", Json::array(rep.epoch_q_mean)},
+                                               {"rollout_reward", Json::array(rep.epoch_rollout_reward)},
+                                               {"rollout_penalty", Json::array(rep.epoch_rollout_penalty)},
+                                               {"rollout_termination_rate", Json::array(rep.epoch_termination_rate)}}, 2);
+      std::vector<std::pair<std::string, std::string>> fields = {{"variant", Json::str(algo::to_string(cfg.variant))},
+                                               {"seed", Json::num(static_cast<double>(seed))},
+                                               {"final_score", Json::num(rep.final_score)},
+                                               {"best_score", Json::num(rep.best_score)},
+                                               {"final_return", Json::num(rep.final_return)},
+                                               {"phase1_seconds", Json::num(rep.phase1_seconds)},
+                                               {"phase1_steps", Json::num(static_cast<double>(rep.phase1_steps))},
+                                               {"phase1_stopped_early", run.phase1_stopped_early() ? "true" : "false"},
+                                               {"phase2_seconds", Json::num(rep.phase2_seconds)},
+                                               {"eval_steps", Json::array(std::vector<double>(rep.eval_steps.begin(), rep.eval_steps.end()))},
+                                               {"eval_scores", Json::array(rep.eval_scores)},
+                                               {"phase1_diagnostics", phase1},
+                                               {"phase2_per_epoch", phase2}};
+        fields.insert(fields.end(), extra.begin(), extra.end());
+        return Json::object(fields);
+    };
     auto interrupted = [&] {
       std::printf("[%7.1fs] interrupted: checkpoint %s; continue with: sdv_train --resume %s\n", elapsed(),
                   ckpt.c_str(), out.c_str());
@@ -537,50 +580,26 @@ int train(const io::Cli& cli, Env env, Term term, bool resuming, const std::vect
     }
     if (run.stopped()) return interrupted();
     } catch (const DivergenceError& e) {
-      throw DivergenceError(e.problem() + "; last good checkpoint: " + last_good, e.where(), e.expected(), e.got());
+      // The run ran away (issue 14's guard): an outcome to report, not a crash. diverged.json keeps
+      // what it did until then, and the exit code (3) tells a sweep that rerunning would repeat it.
+      const DivergenceError full(e.problem() + "; last good checkpoint: " + last_good, e.where(), e.expected(), e.got());
+      write_file_atomically((dir / "diverged.json").string(),
+                            report_json({{"diverged", io::Json::str(full.what())},
+                                         {"epochs_done", io::Json::num(static_cast<double>(run.epochs_done()))}}) + "\n");
+      std::fprintf(stderr, "sdv_train: error: %s\n", full.what());
+      std::printf("[%7.1fs] seed %llu diverged after %lld epochs: %s\n", elapsed(),
+                  static_cast<unsigned long long>(seed), static_cast<long long>(run.epochs_done()),
+                  (dir / "diverged.json").c_str());
+      return kDiverged;
     }
     // The actor with the normaliser of the states it was trained on: policy.bin acts on raw
     // observations by itself (algo::load_policy, Python's sdv.Policy.load).
     algo::save_policy((dir / "policy.bin").string(), algo::Policy(run.sac().actor(), run.policy_normalizer()));
-    const auto& rep = run.report();
-    using io::Json;
-    std::string phase1 = "null";
-    if (cfg.variant != algo::Variant::Bc) {
-      const algo::Phase1Diagnostics d = run.phase1_diagnostics();  // the models and values phase 2 used
-      // With --models the values were never trained here (models.bin holds T and g only): what
-      // depends on them (mean V and Q, the weights at w_max) would describe untrained networks.
-      const bool values = cli.str("models").empty();
-      const auto value_num = [&](double v) { return values ? Json::num(v) : std::string("null"); };
-      std::string on = cfg.holdout_fraction > 0 ? "T: holdout; values: training sample" : "training sample";
-      if (!values) on += "; models from --models, values not trained in this run (null)";
-      phase1 = Json::object({{"v_mean", value_num(d.v_mean)}, {"q_mean", value_num(d.q_mean)},
-                             {"t_weight_at_cap", value_num(d.t_at_cap)}, {"g_weight_at_cap", value_num(d.g_at_cap)},
-                             {"t_rms_error", Json::num(d.t_rms_error)}, {"t_mean_std", Json::num(d.t_mean_std)},
-                             {"tg_rms", Json::num(d.tg_rms)}, {"t_rms_std", Json::num(d.t_rms_std)},
-                             {"on", Json::str(on)}}, 2);
-    }
-    const std::string phase2 = Json::object({{"alpha", Json::array(rep.epoch_alpha)},
-                                             {"q_mean", Json::array(rep.epoch_q_mean)},
-                                             {"rollout_reward", Json::array(rep.epoch_rollout_reward)},
-                                             {"rollout_penalty", Json::array(rep.epoch_rollout_penalty)},
-                                             {"rollout_termination_rate", Json::array(rep.epoch_termination_rate)}}, 2);
-    const std::string report = Json::object({{"variant", Json::str(algo::to_string(cfg.variant))},
-                                             {"seed", Json::num(static_cast<double>(seed))},
-                                             {"final_score", Json::num(rep.final_score)},
-                                             {"best_score", Json::num(rep.best_score)},
-                                             {"final_return", Json::num(rep.final_return)},
-                                             {"phase1_seconds", Json::num(rep.phase1_seconds)},
-                                             {"phase1_steps", Json::num(static_cast<double>(rep.phase1_steps))},
-                                             {"phase1_stopped_early", run.phase1_stopped_early() ? "true" : "false"},
-                                             {"phase2_seconds", Json::num(rep.phase2_seconds)},
-                                             {"eval_steps", Json::array(std::vector<double>(rep.eval_steps.begin(), rep.eval_steps.end()))},
-                                             {"eval_scores", Json::array(rep.eval_scores)},
-                                             {"phase1_diagnostics", phase1},
-                                             {"phase2_per_epoch", phase2}});
+    const std::string report = report_json({});
     write_file_atomically((dir / "report.json").string(), report + "\n");
     seed_reports.push_back(report);
     std::printf("[%7.1fs] seed %llu done: final score %.2f, best %.2f -> %s\n", elapsed(),
-                static_cast<unsigned long long>(seed), rep.final_score, rep.best_score, dir.c_str());
+                static_cast<unsigned long long>(seed), run.report().final_score, run.report().best_score, dir.c_str());
   }
   write_file_atomically((out / "report.json").string(),
                         io::Json::object({{"preset", io::Json::str(preset)},

@@ -274,6 +274,25 @@ grep -q "1 runs, 1 finished before, 0 to run" lost3.log || { cat lost3.log; fail
 grep -q "done .*pendulum-medium-replay/sdv/s0 .*archived in" status_lost.txt || { cat status_lost.txt; fail "status of an archived run"; }
 echo "lost machine: finished runs count as done from the archive; an unfinished one restarts from its fit, bitwise identical"
 
+# A run the divergence guard stops (here SAC at learning rate 1: its mean Q passes the bound in
+# the first epoch) is an outcome, not a failure: diverged.json, state "diverged", not run again,
+# archived, and reported in the table as diverged.
+sweep_text diverge-test < /dev/null | sed -e 's/^variants = .*/variants = sdv-n/' -e 's/^seeds = .*/seeds = 0/' \
+  -e 's/^datasets = generate/datasets = partial_ds/' > diverge.sweep
+printf 'override sac-lr = 1\narchive = diverge_archive\n' >> diverge.sweep
+"$py" "$tool" local diverge.sweep --out diverge > diverge.log 2>&1 || { cat diverge.log; fail "a diverged run failed the sweep"; }
+grep -q "s0: diverged: policy training, epoch 1" diverge.log || { cat diverge.log; fail "diverged run not reported"; }
+[ -f diverge/runs/pendulum-medium-replay/sdv-n/s0/seed0/diverged.json ] || fail "no diverged.json"
+"$py" "$tool" local diverge.sweep --out diverge > diverge2.log 2>&1
+grep -q "1 finished before, 0 to run" diverge2.log || { cat diverge2.log; fail "a diverged run ran again"; }
+"$py" "$tool" status diverge.sweep --out diverge > status_div.txt
+grep -q "done .*diverged after 0 epochs" status_div.txt || { cat status_div.txt; fail "status of a diverged run"; }
+"$py" "$tool" archive diverge.sweep --out diverge > /dev/null
+"$py" "$tool" collect --out diverge_archive > /dev/null
+grep -q "| pendulum-medium-replay | SDV-n | – | 1 | – ; 1 diverged\|| pendulum-medium-replay | SDV-n | – | 1 | 1 diverged | 0: diverged in epoch 1" diverge_archive/results.md ||
+  { cat diverge_archive/results.md; fail "table of a diverged run"; }
+echo "diverged run: an outcome (diverged.json, not rerun, archived, in the table)"
+
 # 4. Refusals: another sweep's directory, and other settings.
 sweep_text other-sweep < /dev/null > other.sweep
 rc=0; "$py" "$tool" local other.sweep --out cut > /dev/null 2> err.txt || rc=$?
