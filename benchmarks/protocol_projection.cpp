@@ -112,7 +112,8 @@ int main(int argc, char** argv) {
     const int code = compute.backend == nn::Backend::Eigen ? 0 : compute.training == nn::Precision::BF16 ? 2 : 1;
     const double gemm_rate = bench::gemm_peak_gflops(code);
     const double fma_rate = bench::fma_peak_gflops();
-    std::printf("256^3 product on 1 thread: %.0f GFLOP/s; FP32 FMA peak: %.0f GFLOP/s\n", gemm_rate, fma_rate);
+    std::printf("256^3 product on 1 thread: %.0f GFLOP/s; FP32 FMA peak (%s): %.0f GFLOP/s\n", gemm_rate,
+                bench::fma_peak_isa(), fma_rate);
     for (const Task& task : tasks) {
       auto cfg = algo::make_config(task.obs, task.act, task.preset);
       cfg.value.batch_size = cfg.batch_size;

@@ -63,6 +63,8 @@ int run(Env env, const io::Cli& cli) {
   if (cli.has("target-band")) cfg.target_band = cli.num("target-band", 0.0, 1e9);
   cfg.confirm_episodes = static_cast<int>(cli.integer("confirm-episodes", 1, 100000));
   const double tolerance = cli.num("data-tolerance", 0.0, 1e9);
+  cfg.fallback_tolerance = tolerance;
+  cfg.fallback_patience = static_cast<int>(cli.integer("fallback-patience", 0, 1000000));
   if (cli.has("max-train-steps")) cfg.max_train_steps = cli.integer("max-train-steps", 1, 100000000);
   cfg.sac.actor_width = cfg.sac.critic_width = cli.integer("hidden", 1, 1 << 16);
   if (cli.has("start-steps")) cfg.online.start_steps = cli.integer("start-steps", 0);
@@ -204,6 +206,10 @@ int main(int argc, char** argv) {
         .option("confirm-episodes", "30", "episodes of the second, confirming evaluation (target-band > 0)")
         .option("data-tolerance", "3", "with target-band > 0: the data's level must be within this of the target, else "
                                        "the files are written and the program fails")
+        .option("fallback-patience", "0", "with target-band > 0: when SAC jumps over the band, stop after this many judged "
+                                          "evaluations without one nearer the target than the nearest so far (within "
+                                          "--data-tolerance), and collect with that nearest policy if fresh episodes confirm "
+                                          "its level (medium-replay: the buffer up to its step); 0: off, train to the cap")
         .option("expert-target-score", "", "normalised score that ends expert training (95)")
         .option("max-train-steps", "", "cap on environment steps of each SAC training run (pendulum: 30000; MuJoCo: 1000000)")
         .option("seed", "0", "random seed")

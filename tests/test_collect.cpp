@@ -251,6 +251,33 @@ TEST(CollectTrained, JudgingTheStochasticPolicyDoesNotChangeWhatTrainingSees) {
   EXPECT_THROW(([&] { auto c = tiny_config(); c.confirm_episodes = 0; c.validate(); })(), InvalidArgument);
 }
 
+TEST(CollectTrained, FallbackTakesTheNearestPolicyAndTheReplayUpToIt) {
+  // A band nothing hits, a tolerance everything meets: every judged evaluation competes to be the
+  // nearest; after 2 without a nearer one training stops, and the data come from the nearest.
+  auto cfg = tiny_config();
+  cfg.target_band = 1e-12;
+  cfg.confirm_episodes = 1;
+  const auto plain = data::collect_trained(envs::Pendulum(), 1e9, "medium", cfg, 26);
+  cfg.fallback_tolerance = 1e12;
+  cfg.fallback_patience = 2;
+  const double target = 20.0;
+  const auto t = data::collect_trained(envs::Pendulum(), target, "medium", cfg, 26);
+  ASSERT_TRUE(t.reached_target);
+  ASSERT_TRUE(t.fallback);
+  EXPECT_GT(t.fallback_from, 0);
+  EXPECT_LE(t.fallback_from, t.train_steps);
+  EXPECT_EQ(t.fallback_from % cfg.online.eval_every, 0);
+  EXPECT_EQ(t.replay.size(), t.fallback_from);
+  EXPECT_EQ(t.replay.timeouts.back(), 1);
+  // Training is the plain run's: the replay is its first fallback_from transitions.
+  EXPECT_EQ(t.replay.actions, plain.replay.actions.leftCols(t.fallback_from));
+  EXPECT_EQ(t.data.size(), cfg.n_steps);
+  EXPECT_NO_THROW(data::validate(t.replay, "test"));
+  // Off by default: the run goes to the cap as before.
+  EXPECT_EQ(data::CollectConfig{}.fallback_patience, 0);
+  EXPECT_THROW(([&] { auto c = tiny_config(); c.fallback_patience = -1; c.validate(); })(), InvalidArgument);
+}
+
 TEST(DefaultCollectConfig, MujocoMediumTargetsAreD4rlV2DataLevels) {
   EXPECT_EQ(data::default_collect_config("hopper").medium_target, 44.3);
   EXPECT_EQ(data::default_collect_config("walker2d").medium_target, 62.1);

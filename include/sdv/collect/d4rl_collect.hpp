@@ -148,6 +148,15 @@ struct CollectConfig {
   int confirm_episodes = 30;
   double far_below = 10;
   int far_stride = 5;
+  // When the band is not met (SAC can jump over it and stay above: hopper on an AVX2 machine went
+  // from 20 to 76 within 1 000 steps and stayed at 53-90 for 80 000 more): every judged evaluation
+  // within fallback_tolerance of the target and nearer to it than any before keeps a copy of the
+  // actor. After fallback_patience judged evaluations without a nearer one, or at the step cap,
+  // training stops and the nearest copy is confirmed on confirm_episodes fresh episodes; within
+  // fallback_tolerance it collects the data, and the replay is the buffer up to its step. 0: off
+  // (train to the cap), the default, so that every dataset made before stays the same.
+  double fallback_tolerance = 3;
+  int fallback_patience = 0;
   std::int64_t max_train_steps = 100000; // cap on each training run (= largest medium-replay)
   // obs_dim / act_dim are taken from the environment. The behaviour SAC keeps the update order
   // the datasets were made with so far (actor -> alpha -> critic), so that a seed still gives the
@@ -180,6 +189,9 @@ struct CollectConfig {
     require(target_episodes >= 1, "judging needs episodes", w, ">= 1", to_text(target_episodes));
     require(far_stride >= 1, "judging stride must be positive", w, ">= 1", to_text(far_stride));
     require(std::isfinite(far_below), "far_below must be finite", w, "a number", to_text(far_below));
+    require(std::isfinite(fallback_tolerance) && fallback_tolerance >= 0, "fallback tolerance must be >= 0", w, ">= 0",
+            to_text(fallback_tolerance));
+    require(fallback_patience >= 0, "fallback patience must be >= 0", w, ">= 0", to_text(fallback_patience));
   }
 };
 
@@ -187,11 +199,13 @@ struct CollectConfig {
 struct TrainedCollection {
   Dataset data;    // n_steps transitions of the trained stochastic policy (kind)
   Dataset replay;  // the replay buffer at the stopping point (kind + "-replay")
-  std::int64_t train_steps = 0;  // environment steps of training (= replay.size())
+  std::int64_t train_steps = 0;  // environment steps of training (= replay.size(), but with a fallback)
   double train_score = 0;        // the last deterministic evaluation, normalised
   double stochastic_score = std::numeric_limits<double>::quiet_NaN();  // last stochastic evaluation
                                                                         // (target_band > 0 only)
   bool reached_target = false;   // false: stopped at the step cap
+  bool fallback = false;         // the data come from the nearest earlier policy (CollectConfig)
+  std::int64_t fallback_from = 0;  // the training step of that policy (= replay.size())
 };
 
 namespace detail {
@@ -220,17 +234,19 @@ inline std::function<void(Index, Index)> collect_progress(const CollectObserver&
 /// the buffer does not keep.
 template <class S>
 Dataset replay_dataset(const ReplayBuffer<S>& buffer, const std::vector<std::uint8_t>& terminated,
-                       const std::vector<std::uint8_t>& truncated) {
-  const Index n = buffer.size();
-  require(static_cast<Index>(terminated.size()) == n && static_cast<Index>(truncated.size()) == n,
+                       const std::vector<std::uint8_t>& truncated, Index count = -1) {
+  // `count`: the first count transitions only (the buffer never wrapped, so they are the first
+  // count steps of training); -1: all.
+  require(static_cast<Index>(terminated.size()) == buffer.size() && static_cast<Index>(truncated.size()) == buffer.size(),
           "step records and replay buffer differ in length", "replay_dataset",
-          to_text(n) + " steps", to_text(terminated.size()) + " steps");
+          to_text(buffer.size()) + " steps", to_text(terminated.size()) + " steps");
+  const Index n = count < 0 ? buffer.size() : std::min(count, buffer.size());
   Dataset d;
   d.observations.resize(buffer.obs_dim(), n);
   d.actions.resize(buffer.act_dim(), n);
   d.next_observations.resize(buffer.obs_dim(), n);
   d.rewards.resize(n);
-  d.terminals = terminated;
+  d.terminals.assign(terminated.begin(), terminated.begin() + n);
   d.timeouts.assign(static_cast<std::size_t>(n), 0);
   for (Index i = 0; i < n; ++i) {
     d.observations.col(i) = buffer.obs(i).template cast<double>();
@@ -306,6 +322,15 @@ TrainedCollection collect_trained(const Env& env, double target_score, const std
   TrainedCollection out;
   Env train_env = env;
   int evaluations = 0;
+  // The nearest policy so far (fallback): its actor, step, judged score, and the training
+  // episodes finished by then (the replay's behaviour score).
+  struct Snapshot {
+    Vector<float> actor;
+    std::int64_t step = 0, finished = 0;
+    double gap = INFINITY, finished_sum = 0;
+  } near_best;
+  int since_nearer = 0;
+  bool give_up = false;
   const auto last = rl::train_online(
       train_env, sac, buffer, oc, train_rngs,
       [&](const rl::OnlineProgress& p) {
@@ -322,6 +347,15 @@ TrainedCollection collect_trained(const Env& env, double target_score, const std
             score = rl::evaluate(env, stochastic, cfg.target_episodes, target_rng).normalized_mean;
           }
           out.reached_target = judge && near(score);
+          if (judge && cfg.fallback_patience > 0) {
+            const double gap = std::abs(score - target_score);
+            if (gap <= cfg.fallback_tolerance && gap < near_best.gap) {
+              near_best = {sac.actor().net().params(), p.step, finished, gap, finished_sum};
+              since_nearer = 0;
+            } else if (std::isfinite(near_best.gap) && ++since_nearer >= cfg.fallback_patience) {
+              give_up = true;
+            }
+          }
           if (out.reached_target) {  // one lucky evaluation is not a level: confirm it
             score = rl::evaluate(env, stochastic, cfg.confirm_episodes, target_rng).normalized_mean;
             out.reached_target = near(score);
@@ -337,10 +371,10 @@ TrainedCollection collect_trained(const Env& env, double target_score, const std
           e.step = p.step;
           e.total = oc.total_steps;
           e.score = score;
-          e.done = out.reached_target || p.step >= oc.total_steps;
+          e.done = out.reached_target || give_up || p.step >= oc.total_steps;
           observer(e);
         }
-        return !out.reached_target;
+        return !out.reached_target && !give_up;
       },
       [&](const Eigen::VectorXd&, const Eigen::VectorXd&, const envs::StepResult& r) {
         terminated.push_back(r.terminated);
@@ -354,8 +388,26 @@ TrainedCollection collect_trained(const Env& env, double target_score, const std
       });
   out.train_steps = last.step;
   out.train_score = last.eval.normalized_mean;
+  Index replay_steps = -1;
+  if (!out.reached_target && std::isfinite(near_best.gap)) {
+    // The band was passed by: take the nearest policy back, if fresh episodes confirm its level.
+    const Vector<float> final_actor = sac.actor().net().params();
+    sac.actor().net().params() = near_best.actor;
+    auto stochastic = [&](const Eigen::VectorXd& o, Eigen::VectorXd& a) { sac.act(o, a, false, target_rng); };
+    const double confirmed = rl::evaluate(env, stochastic, cfg.confirm_episodes, target_rng).normalized_mean;
+    out.stochastic_score = confirmed;
+    if (std::abs(confirmed - target_score) <= cfg.fallback_tolerance) {
+      out.reached_target = out.fallback = true;
+      out.fallback_from = near_best.step;
+      replay_steps = static_cast<Index>(near_best.step);
+      finished = near_best.finished;
+      finished_sum = near_best.finished_sum;
+    } else {
+      sac.actor().net().params() = final_actor;  // not confirmed: the run failed, as without the fallback
+    }
+  }
 
-  out.replay = detail::replay_dataset(buffer, terminated, truncated);
+  out.replay = detail::replay_dataset(buffer, terminated, truncated, replay_steps);
   out.replay.metadata.env = env.name();
   out.replay.metadata.kind = kind + "-replay";
   out.replay.metadata.seed = cfg.seed;
