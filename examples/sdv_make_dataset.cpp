@@ -111,12 +111,18 @@ int run(Env env, const io::Cli& cli) {
     // A line every couple of seconds is enough to see that it moves.
     if (!e.done && now - last_print < 2.0) return;
     last_print = now;
-    if (e.phase == data::CollectEvent::Phase::Train) {
+    if (e.phase == data::CollectEvent::Phase::Train && e.fallback) {
+      std::printf("[%7.1fs] %-7s back to the nearest policy, of training step %lld: %.1f on %d fresh episodes, %s "
+                  "%.1f of the target%s\n", now, e.kind.c_str(), static_cast<long long>(e.step), e.score,
+                  cfg.confirm_episodes, e.confirmed ? "within" : "NOT within", cfg.fallback_tolerance,
+                  e.confirmed ? " (it collects the data; the replay is the buffer up to that step)" : "");
+    } else if (e.phase == data::CollectEvent::Phase::Train) {
       const double target = e.kind == "expert" ? cfg.expert_target : cfg.medium_target;
       std::printf("[%7.1fs] %-7s training step %7lld / %lld  eval score %6.1f (target %.1f)%s\n", now,
                   e.kind.c_str(), static_cast<long long>(e.step), static_cast<long long>(e.total), e.score,
                   target,
                   !e.done ? ""
+                  : e.gave_up ? "  no judged score nearer the target for --fallback-patience evaluations"
                   : (e.kind != "expert" && cfg.target_band > 0 ? std::abs(e.score - target) <= cfg.target_band
                                                                : e.score >= target)
                       ? "  reached"

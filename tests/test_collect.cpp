@@ -261,9 +261,21 @@ TEST(CollectTrained, FallbackTakesTheNearestPolicyAndTheReplayUpToIt) {
   cfg.fallback_tolerance = 1e12;
   cfg.fallback_patience = 2;
   const double target = 20.0;
-  const auto t = data::collect_trained(envs::Pendulum(), target, "medium", cfg, 26);
+  std::vector<data::CollectEvent> events;
+  const auto t = data::collect_trained(envs::Pendulum(), target, "medium", cfg, 26,
+                                       [&](const data::CollectEvent& e) { events.push_back(e); });
   ASSERT_TRUE(t.reached_target);
   ASSERT_TRUE(t.fallback);
+  // The observer hears of it: one fallback event, at the nearest policy's step, confirmed.
+  int fallback_events = 0;
+  for (const auto& e : events)
+    if (e.fallback) {
+      ++fallback_events;
+      EXPECT_TRUE(e.confirmed);
+      EXPECT_EQ(e.step, t.fallback_from);
+      EXPECT_EQ(e.score, t.stochastic_score);
+    }
+  EXPECT_EQ(fallback_events, 1);
   EXPECT_GT(t.fallback_from, 0);
   EXPECT_LE(t.fallback_from, t.train_steps);
   EXPECT_EQ(t.fallback_from % cfg.online.eval_every, 0);

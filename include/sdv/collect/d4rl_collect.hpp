@@ -43,6 +43,13 @@ struct CollectEvent {
   double score = std::numeric_limits<double>::quiet_NaN();  // Train: the evaluation judged against
                                                             // the target (CollectConfig::target_band)
   bool done = false;       // the phase's last event
+  // Train only (CollectConfig::fallback_patience): `gave_up` on the last training event, when no
+  // judged score came nearer the target for that many evaluations; then one more event with
+  // `fallback` set: step = the nearest policy's step, score = its level on the confirming
+  // episodes, `confirmed` whether that is within the tolerance (the data are collected with it).
+  bool gave_up = false;
+  bool fallback = false;
+  bool confirmed = false;
 };
 using CollectObserver = std::function<void(const CollectEvent&)>;
 
@@ -150,10 +157,10 @@ struct CollectConfig {
   int far_stride = 5;
   // When the band is not met (SAC can jump over it and stay above: hopper on an AVX2 machine went
   // from 20 to 76 within 1 000 steps and stayed at 53-90 for 80 000 more): every judged evaluation
-  // within fallback_tolerance of the target and nearer to it than any before keeps a copy of the
-  // actor. After fallback_patience judged evaluations without a nearer one, or at the step cap,
-  // training stops and the nearest copy is confirmed on confirm_episodes fresh episodes; within
-  // fallback_tolerance it collects the data, and the replay is the buffer up to its step. 0: off
+  // within fallback_tolerance of the target is confirmed on confirm_episodes fresh episodes, and a
+  // confirmed level within the tolerance and nearer than any before keeps a copy of the actor.
+  // After fallback_patience judged evaluations without a nearer one, or at the step cap, training
+  // stops and the nearest copy collects the data; the replay is the buffer up to its step. 0: off
   // (train to the cap), the default, so that every dataset made before stays the same.
   double fallback_tolerance = 3;
   int fallback_patience = 0;
@@ -327,7 +334,7 @@ TrainedCollection collect_trained(const Env& env, double target_score, const std
   struct Snapshot {
     Vector<float> actor;
     std::int64_t step = 0, finished = 0;
-    double gap = INFINITY, finished_sum = 0;
+    double gap = INFINITY, finished_sum = 0, confirmed = NAN;
   } near_best;
   int since_nearer = 0;
   bool give_up = false;
@@ -347,19 +354,20 @@ TrainedCollection collect_trained(const Env& env, double target_score, const std
             score = rl::evaluate(env, stochastic, cfg.target_episodes, target_rng).normalized_mean;
           }
           out.reached_target = judge && near(score);
-          if (judge && cfg.fallback_patience > 0) {
+          const bool fallback = judge && cfg.fallback_patience > 0;
+          // One lucky evaluation is not a level: confirm it (and, for the fallback, every judged
+          // score within its tolerance, so that candidates compare on confirmed levels).
+          if (out.reached_target || (fallback && std::abs(score - target_score) <= cfg.fallback_tolerance)) {
+            score = rl::evaluate(env, stochastic, cfg.confirm_episodes, target_rng).normalized_mean;
+            out.reached_target = out.reached_target && near(score);
             const double gap = std::abs(score - target_score);
-            if (gap <= cfg.fallback_tolerance && gap < near_best.gap) {
-              near_best = {sac.actor().net().params(), p.step, finished, gap, finished_sum};
-              since_nearer = 0;
-            } else if (std::isfinite(near_best.gap) && ++since_nearer >= cfg.fallback_patience) {
-              give_up = true;
+            if (fallback && !out.reached_target && gap <= cfg.fallback_tolerance && gap < near_best.gap) {
+              near_best = {sac.actor().net().params(), p.step, finished, gap, finished_sum, score};
+              since_nearer = -1;  // counted below
             }
           }
-          if (out.reached_target) {  // one lucky evaluation is not a level: confirm it
-            score = rl::evaluate(env, stochastic, cfg.confirm_episodes, target_rng).normalized_mean;
-            out.reached_target = near(score);
-          }
+          if (fallback && !out.reached_target && std::isfinite(near_best.gap) && ++since_nearer >= cfg.fallback_patience)
+            give_up = true;
           out.stochastic_score = score;
         } else {
           out.reached_target = score >= target_score;
@@ -372,6 +380,7 @@ TrainedCollection collect_trained(const Env& env, double target_score, const std
           e.total = oc.total_steps;
           e.score = score;
           e.done = out.reached_target || give_up || p.step >= oc.total_steps;
+          e.gave_up = give_up && !out.reached_target;
           observer(e);
         }
         return !out.reached_target && !give_up;
@@ -390,20 +399,23 @@ TrainedCollection collect_trained(const Env& env, double target_score, const std
   out.train_score = last.eval.normalized_mean;
   Index replay_steps = -1;
   if (!out.reached_target && std::isfinite(near_best.gap)) {
-    // The band was passed by: take the nearest policy back, if fresh episodes confirm its level.
-    const Vector<float> final_actor = sac.actor().net().params();
+    // The band was passed by: the nearest policy, its level confirmed when it was judged, collects.
     sac.actor().net().params() = near_best.actor;
-    auto stochastic = [&](const Eigen::VectorXd& o, Eigen::VectorXd& a) { sac.act(o, a, false, target_rng); };
-    const double confirmed = rl::evaluate(env, stochastic, cfg.confirm_episodes, target_rng).normalized_mean;
-    out.stochastic_score = confirmed;
-    if (std::abs(confirmed - target_score) <= cfg.fallback_tolerance) {
-      out.reached_target = out.fallback = true;
-      out.fallback_from = near_best.step;
-      replay_steps = static_cast<Index>(near_best.step);
-      finished = near_best.finished;
-      finished_sum = near_best.finished_sum;
-    } else {
-      sac.actor().net().params() = final_actor;  // not confirmed: the run failed, as without the fallback
+    out.stochastic_score = near_best.confirmed;
+    out.reached_target = out.fallback = true;
+    out.fallback_from = near_best.step;
+    replay_steps = static_cast<Index>(near_best.step);
+    finished = near_best.finished;
+    finished_sum = near_best.finished_sum;
+    if (observer) {
+      CollectEvent e;
+      e.phase = CollectEvent::Phase::Train;
+      e.kind = kind;
+      e.step = near_best.step;
+      e.total = oc.total_steps;
+      e.score = near_best.confirmed;
+      e.done = e.fallback = e.confirmed = true;
+      observer(e);
     }
   }
 
