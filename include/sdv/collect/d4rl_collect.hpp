@@ -338,6 +338,15 @@ TrainedCollection collect_trained(const Env& env, double target_score, const std
   } near_best;
   int since_nearer = 0;
   bool give_up = false;
+  auto train_event = [&](std::int64_t step, double score) {
+    CollectEvent e;
+    e.phase = CollectEvent::Phase::Train;
+    e.kind = kind;
+    e.step = step;
+    e.total = oc.total_steps;
+    e.score = score;
+    return e;
+  };
   const auto last = rl::train_online(
       train_env, sac, buffer, oc, train_rngs,
       [&](const rl::OnlineProgress& p) {
@@ -373,12 +382,7 @@ TrainedCollection collect_trained(const Env& env, double target_score, const std
           out.reached_target = score >= target_score;
         }
         if (observer) {
-          CollectEvent e;
-          e.phase = CollectEvent::Phase::Train;
-          e.kind = kind;
-          e.step = p.step;
-          e.total = oc.total_steps;
-          e.score = score;
+          CollectEvent e = train_event(p.step, score);
           e.done = out.reached_target || give_up || p.step >= oc.total_steps;
           e.gave_up = give_up && !out.reached_target;
           observer(e);
@@ -408,12 +412,7 @@ TrainedCollection collect_trained(const Env& env, double target_score, const std
     finished = near_best.finished;
     finished_sum = near_best.finished_sum;
     if (observer) {
-      CollectEvent e;
-      e.phase = CollectEvent::Phase::Train;
-      e.kind = kind;
-      e.step = near_best.step;
-      e.total = oc.total_steps;
-      e.score = near_best.confirmed;
+      CollectEvent e = train_event(near_best.step, near_best.confirmed);
       e.done = e.fallback = e.confirmed = true;
       observer(e);
     }
