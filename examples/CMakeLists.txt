@@ -9,6 +9,9 @@ target_link_libraries(sdv_make_dataset PRIVATE sdv_project_options)
 if(TARGET sdv_hdf5)
   add_executable(sdv_dataset_info sdv_dataset_info.cpp)
   target_link_libraries(sdv_dataset_info PRIVATE sdv_project_options)
+  # Per-dimension errors of a phase-1 fit's models on its dataset, and the penalty they imply.
+  add_executable(sdv_fit_info sdv_fit_info.cpp)
+  target_link_libraries(sdv_fit_info PRIVATE sdv_project_options)
 endif()
 
 add_executable(sdv_quickstart sdv_quickstart.cpp)

@@ -6,6 +6,7 @@
 #include <sdv/io/checkpoint.hpp>
 
 #include <sdv/algo/learned_mdp.hpp>
+#include <sdv/algo/model_errors.hpp>
 #include <sdv/algo/reward_shaper.hpp>
 #include <sdv/algo/rollout.hpp>
 #include <sdv/algo/sdv_config.hpp>
@@ -839,4 +840,114 @@ TEST(DivergenceGuard, CriticsAboveTheBoundStopTheRunNamingQEpochAndBoundAndKeepT
   EXPECT_EQ(back.epochs_done(), 0);
   std::filesystem::remove(path);
   std::filesystem::remove(path + ".prev");
+}
+
+namespace {
+// Models whose weights are all zero: each outputs its last layer's bias whatever the input, so
+// every error and distance below has a closed form.
+algo::SdvModels<double> constant_models(const data::Dataset& d, const Vector<double>& t_out, const Vector<double>& g_out) {
+  algo::ModelsConfig c;
+  c.obs_dim = d.obs_dim();
+  c.act_dim = d.act_dim();
+  c.transition_width = c.guidance_width = 4;
+  c.transition_depth = c.guidance_depth = 1;
+  Rng rng(3);
+  algo::SdvModels<double> m(c, data::Normalizer<double>::fit(d.observations), rng);
+  for (auto* g : {&m.transition, &m.guidance}) g->params().setZero();
+  m.transition.net().bias(m.transition.net().num_layers() - 1) = t_out;
+  m.guidance.net().bias(m.guidance.net().num_layers() - 1) = g_out;
+  m.transition.raw_log_std().setConstant(-5);  // the clamp's floor: T's samples lie within ~0.007 of its mean
+  return m;
+}
+}  // namespace
+
+TEST(ModelErrors, PerDimensionErrorsAndPenaltyDistancesMatchHandComputation) {
+  data::Dataset d;
+  d.observations.resize(2, 5);
+  d.observations << 0.1, 0.4, -0.2, 0.8, 0.3, 1.0, 2.0, 1.5, 0.5, 3.0;
+  d.next_observations.resize(2, 5);
+  d.next_observations << 0.2, 0.1, 0.5, 0.9, -0.4, 1.2, 2.5, 1.0, 0.0, 2.0;
+  d.actions.resize(1, 5);
+  d.actions << 0.5, -0.5, 0.1, 0.9, -0.9;
+  d.rewards.resize(5);
+  d.rewards << 1.0, 2.0, 3.0, 4.0, 5.0;
+  d.terminals.assign(5, 0);
+  d.timeouts.assign(5, 0);
+  Vector<double> t_out(3), g_out(2);
+  t_out << 0.3, -0.2, 1.1;
+  g_out << -0.1, 0.4;
+  const auto m = constant_models(d, t_out, g_out);
+  data::RewardScale rs;
+  rs.scale = 0.5;
+  algo::ShapingConfig shaping;
+
+  // 3 of 5 transitions, evenly spaced: k * 5 / 3 = 0, 1, 3.
+  const std::vector<Index> used = {0, 1, 3};
+  const auto& nm = m.state_norm;
+  double t2[3] = {0, 0, 0}, g2[2] = {0, 0}, dist_data = 0, dist_l1 = 0, reward = 0;
+  for (Index i : used) {
+    double e2 = 0, e1 = 0;
+    for (Index k = 0; k < 2; ++k) {
+      const double nx = (d.next_observations(k, i) - nm.mean()(k)) / nm.stddev()(k);
+      t2[k] += (t_out(k) - nx) * (t_out(k) - nx);
+      g2[k] += (g_out(k) - nx) * (g_out(k) - nx);
+      e2 += (g_out(k) - nx) * (g_out(k) - nx);
+      e1 += std::abs(g_out(k) - nx);
+    }
+    t2[2] += (t_out(2) - 0.5 * d.rewards(i)) * (t_out(2) - 0.5 * d.rewards(i));
+    dist_data += std::sqrt(e2) / 3;
+    dist_l1 += e1 / 3;
+    reward += 0.5 * d.rewards(i) / 3;
+  }
+  const double dist_t = std::hypot(g_out(0) - t_out(0), g_out(1) - t_out(1));
+
+  const auto e = algo::measure_model_errors(m, d, rs, shaping, 3);
+  ASSERT_EQ(e.transitions, 3);
+  ASSERT_EQ(e.t_rms.size(), 3u);
+  ASSERT_EQ(e.g_rms.size(), 2u);
+  for (std::size_t k = 0; k < 3; ++k) EXPECT_NEAR(e.t_rms[k], std::sqrt(t2[k] / 3), 1e-12) << k;
+  for (std::size_t k = 0; k < 2; ++k) {
+    EXPECT_NEAR(e.g_rms[k], std::sqrt(g2[k] / 3), 1e-12) << k;
+    EXPECT_NEAR(e.state_std[k], nm.stddev()(static_cast<Index>(k)), 0) << k;
+  }
+  EXPECT_NEAR(e.reward_mean, reward, 1e-12);
+  EXPECT_NEAR(e.t_reward_mean, 1.1, 1e-12);
+  EXPECT_NEAR(e.dist_data, dist_data, 1e-12);
+  EXPECT_NEAR(e.dist_t_mean, dist_t, 1e-12);
+  EXPECT_NEAR(e.dist_sample, dist_t, 0.03);  // T's noise, std e^-5 per dimension
+  EXPECT_GT(std::abs(e.dist_sample - dist_t), 0.0);  // ... but a sample, not the mean
+
+  shaping.norm = algo::PenaltyNorm::L1;
+  EXPECT_NEAR(algo::measure_model_errors(m, d, rs, shaping, 3).dist_data, dist_l1, 1e-12);
+  // More samples than transitions: all of them, once each.
+  EXPECT_EQ(algo::measure_model_errors(m, d, rs, shaping, 100).transitions, 5);
+}
+
+TEST(ModelErrors, DistanceBetweenTwoFitsIsTheDifferenceOfTheirMeansAndNeedsTheSameNormaliser) {
+  data::Dataset d;
+  d.observations = Eigen::MatrixXd::Random(3, 40);
+  d.next_observations = Eigen::MatrixXd::Random(3, 40);
+  d.actions = Eigen::MatrixXd::Random(2, 40) * 0.5;
+  d.rewards = Eigen::VectorXd::Random(40);
+  d.terminals.assign(40, 0);
+  d.timeouts.assign(40, 0);
+  Vector<double> ta(4), tb(4), ga(3), gb(3);
+  ta << 0.1, 0.2, 0.3, 0.4;
+  tb << 0.1, -0.2, 0.5, 0.0;
+  ga << 1.0, 0.0, -1.0;
+  gb << 0.5, 0.0, -2.0;
+  const auto a = constant_models(d, ta, ga), b = constant_models(d, tb, gb);
+  const auto r = algo::measure_model_distance(a, b, d, 1000);
+  EXPECT_EQ(r.transitions, 40);
+  for (Index k = 0; k < 4; ++k) EXPECT_NEAR(r.t_rms[static_cast<std::size_t>(k)], std::abs(ta(k) - tb(k)), 1e-12) << k;
+  for (Index k = 0; k < 3; ++k) EXPECT_NEAR(r.g_rms[static_cast<std::size_t>(k)], std::abs(ga(k) - gb(k)), 1e-12) << k;
+
+  data::Dataset other = d;
+  other.observations.array() += 1.0;  // another normaliser
+  const auto c = constant_models(other, tb, gb);
+  EXPECT_THROW(algo::measure_model_distance(a, c, d, 1000), InvalidArgument);
+  data::Dataset wrong = d;
+  wrong.observations.conservativeResize(2, 40);
+  wrong.next_observations.conservativeResize(2, 40);
+  EXPECT_THROW(algo::measure_model_errors(a, wrong, data::RewardScale{}, algo::ShapingConfig{}, 10), InvalidArgument);
 }

@@ -373,8 +373,29 @@ if [[ $have_hdf5 -eq 1 ]]; then
   done <"$F/cases.tsv"
 fi
 
+# ---- sdv_fit_info ------------------------------------------------------------------------------
+FI=sdv_fit_info
+generic $FI --json
+numeric $FI --json samples 0 -3 2.5
+numeric $FI --json t-width 0 70000
+numeric $FI --json g-depth 0 65
+numeric $FI --json predict-delta 2 -1
+numeric $FI --json lambda -1 2e6
+choice $FI --json variance "independent or dependent"
+choice $FI --json reward-scaling "none, iql or maxabs"
+choice $FI --json penalty-norm "l2 or l1"
+reject "no --models" "--models" "" $FI --dataset "$F/good-pendulum.hdf5"
+reject "no --dataset" "--dataset" "" $FI --models "$F/plain.txt"
+reject "--json a directory" "--json" "" $FI --json "$F/a_directory.hdf5" --models "$F/plain.txt" --dataset "$F/plain.txt"
+if [[ $have_hdf5 -eq 1 ]]; then
+  reject "missing models file" "$F/absent.bin" "" $FI --models "$F/absent.bin" --dataset "$F/good-pendulum.hdf5" --preset pendulum-medium
+  reject "text models file" "$F/plain.txt" "" $FI --models "$F/plain.txt" --dataset "$F/good-pendulum.hdf5" --preset pendulum-medium
+  reject "unknown preset" "--preset" "" $FI --models "$F/plain.txt" --dataset "$F/good-pendulum.hdf5" --preset bogus
+  reject "missing dataset" "$F/absent.hdf5" "" $FI --models "$F/plain.txt" --dataset "$F/absent.hdf5"
+fi
+
 # ---- controls ----------------------------------------------------------------------------------
-for p in sdv_train sdv_make_dataset sdv_online_sac sdv_quickstart sdv_toy sdv_dataset_info; do
+for p in sdv_train sdv_make_dataset sdv_online_sac sdv_quickstart sdv_toy sdv_dataset_info sdv_fit_info; do
   accept "--help" "$p" --help
 done
 if [[ $have_hdf5 -eq 1 ]]; then
@@ -399,6 +420,14 @@ if [[ $have_hdf5 -eq 1 ]]; then
       --models "$ok_out/seed0/models.bin"
     o=$(fresh); reject "--models of a policy file" "policy.bin" "$o" $T --out "$o" "${tiny[@]}" \
       --models "$ok_out/seed0/policy.bin"
+    # Its phase-1 fit through sdv_fit_info, with the run's widths; refused with the preset's.
+    fit_args=(--models "$ok_out/seed0/fit.bin" --dataset "$F/good-pendulum.hdf5" --preset pendulum-medium)
+    fi_json="$work/runs/fit_info.json"
+    accept "the tiny run's fit" $FI "${fit_args[@]}" --t-width 8 --g-width 8 --json "$fi_json"
+    [[ ! -x "$bin/$FI" || -f $fi_json ]] || fail "$FI tiny fit (control)" "no $fi_json"
+    reject "fit of another width" "architecture in file differs" "" $FI "${fit_args[@]}"
+    reject "fit of a policy file" "policy.bin" "" $FI --models "$ok_out/seed0/policy.bin" --dataset "$F/good-pendulum.hdf5" \
+      --preset pendulum-medium --t-width 8 --g-width 8
   elif [[ -x "$bin/$T" ]]; then
     fail "$T tiny run (control)" "no $ok_out/seed0/models.bin"
   fi
@@ -411,6 +440,8 @@ if [[ $have_hdf5 -eq 1 ]]; then
     if [[ -f "$ok_out/seed0/models.bin" ]]; then
       o=$(fresh); reject "--models fitted to other data" "normaliser differs" "$o" $T --out "$o" \
         --dataset "$made/pendulum-random.hdf5" "${tiny[@]:2}" --models "$ok_out/seed0/models.bin"
+      reject "fit of other data" "normaliser differs" "" $FI --models "$ok_out/seed0/fit.bin" \
+        --dataset "$made/pendulum-random.hdf5" --t-width 8 --g-width 8
     fi
   elif [[ -x "$bin/$M" ]]; then
     fail "$M tiny random dataset (control)" "no $made/pendulum-random.hdf5"

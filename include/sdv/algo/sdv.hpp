@@ -82,6 +82,18 @@ data::Normalizer<S> state_normalizer(const SdvConfig& cfg, const data::Dataset& 
   return cfg.normalize_states ? data::Normalizer<S>::fit(dataset.observations) : data::Normalizer<S>(dataset.obs_dim());
 }
 
+/// The reward scaling a pipeline fits to `dataset` under `cfg` (identity without scaling).
+inline data::RewardScale reward_scale_for(const SdvConfig& cfg, const data::Dataset& dataset) {
+  data::RewardScale rs;
+  if (cfg.reward_scaling == RewardScaling::Iql) rs = data::fit_iql_reward_scale(dataset);
+  if (cfg.reward_scaling == RewardScaling::MaxAbs) {
+    const double m = dataset.rewards.cwiseAbs().maxCoeff();
+    require(m > 0, "cannot scale rewards by their maximum: all rewards are 0", "SdvPipeline", "a non-zero reward", "0");
+    rs.scale = 1.0 / m;
+  }
+  return rs;
+}
+
 /// Throws InvalidArgument (naming `where`) unless `given` can stand in for `expected`: the same
 /// target (absolute or delta), architectures and state normaliser, i.e. fitted to the same data
 /// with the same model settings.
@@ -173,12 +185,7 @@ class SdvPipeline {
             "obs " + to_text(dataset.obs_dim()) + ", act " + to_text(dataset.act_dim()) + " (dataset)");
     require(cfg_.models.obs_dim == env_.obs_dim() && cfg_.models.act_dim == env_.act_dim(),
             "config dimensions differ from the environment's", w, to_text(env_.obs_dim()), to_text(cfg_.models.obs_dim));
-    if (cfg_.reward_scaling == RewardScaling::Iql) reward_scale_ = data::fit_iql_reward_scale(dataset);
-    if (cfg_.reward_scaling == RewardScaling::MaxAbs) {
-      const double m = dataset.rewards.cwiseAbs().maxCoeff();
-      require(m > 0, "cannot scale rewards by their maximum: all rewards are 0", "SdvPipeline", "a non-zero reward", "0");
-      reward_scale_.scale = 1.0 / m;
-    }
+    reward_scale_ = reward_scale_for(cfg_, dataset);
     models_ = SdvModels<S>(cfg_.models, state_normalizer<S>(cfg_, dataset), rng_init_);
     trainer_ = std::make_unique<ModelTrainer<S>>(cfg_, models_, rng_init_);
     sac_ = rl::Sac<S>(cfg_.sac, rng_init_);

@@ -1,0 +1,225 @@
+// sdv_fit_info --models FILE --dataset FILE: what a phase-1 fit (fit.bin, or a models.bin) has
+// learnt, per state dimension, measured on a dataset: how well T and g predict the data, and the
+// double-validation penalty (Eq. 4) on the data's own transitions against the reward it competes
+// with. --compare FILE2 puts a second fit of the same data beside it (e.g. alpha = 10 against
+// alpha = 0: how far the advantage weighting moved each model). Exit codes: 0 done; 2 bad
+// arguments or files.
+#include <sdv/algo/model_errors.hpp>
+#include <sdv/algo/sdv.hpp>
+#include <sdv/data/d4rl_hdf5.hpp>
+#include <sdv/data/minari_hdf5.hpp>
+#include <sdv/io/checkpoint.hpp>
+#include <sdv/io/cli.hpp>
+#include <sdv/io/json.hpp>
+#include <sdv/nn/parameter_file.hpp>
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <optional>
+#include <string>
+
+using namespace sdv;
+
+namespace {
+
+struct LoadedModels {
+  algo::SdvModels<float> models;
+  std::optional<algo::Phase1Fit> fit;  // absent for a models.bin
+};
+
+LoadedModels load_models(const std::string& path, const algo::SdvConfig& cfg, const data::Dataset& ds) {
+  Rng unused(0);
+  LoadedModels m{algo::SdvModels<float>(cfg.models, data::Normalizer<float>(ds.obs_dim()), unused), std::nullopt};
+  if (io::is_fit_file(path)) {
+    io::read_fit_file(path, [&](BinaryReader& r) {
+      algo::Phase1Fit f;
+      f.read(r);
+      m.models.read(r);
+      m.fit = f;
+    });
+  } else {
+    nn::load_parameters(path, m.models, "sdv_models");
+  }
+  // A fit of other data would give numbers about nothing: its normaliser must be this dataset's.
+  const algo::SdvModels<float> expected(cfg.models, algo::state_normalizer<float>(cfg, ds), unused);
+  algo::check_models_match(expected, m.models, path);
+  return m;
+}
+
+/// The settings that shape the models and their units, where the run changed its preset's.
+void apply_run_settings(const io::Cli& cli, algo::SdvConfig& c) {
+  const auto given = [&](const char* f) { return cli.has(f); };
+  if (given("lambda")) c.shaping.lambda = cli.num("lambda", 0, 1e6);
+  if (given("t-width")) c.models.transition_width = cli.integer("t-width", 1, 1 << 16);
+  if (given("t-depth")) c.models.transition_depth = static_cast<int>(cli.integer("t-depth", 1, 64));
+  if (given("g-width")) c.models.guidance_width = cli.integer("g-width", 1, 1 << 16);
+  if (given("g-depth")) c.models.guidance_depth = static_cast<int>(cli.integer("g-depth", 1, 64));
+  if (given("predict-delta")) c.models.predict_delta = cli.integer("predict-delta", 0, 1) == 1;
+  if (given("normalize")) c.normalize_states = cli.integer("normalize", 0, 1) == 1;
+  if (given("variance")) {
+    const auto v = cli.str("variance");
+    if (v == "independent") c.models.variance = models::VarianceMode::StateIndependent;
+    else if (v == "dependent") c.models.variance = models::VarianceMode::StateDependent;
+    else throw InvalidArgument("unknown --variance '" + v + "'", "sdv_fit_info", "independent or dependent", v);
+  }
+  if (given("reward-scaling")) {
+    const auto v = cli.str("reward-scaling");
+    if (v == "none") c.reward_scaling = algo::RewardScaling::None;
+    else if (v == "iql") c.reward_scaling = algo::RewardScaling::Iql;
+    else if (v == "maxabs") c.reward_scaling = algo::RewardScaling::MaxAbs;
+    else throw InvalidArgument("unknown --reward-scaling '" + v + "'", "sdv_fit_info", "none, iql or maxabs", v);
+  }
+}
+
+std::string fmt(double x, const char* f = "%.4f") {
+  char b[32];
+  std::snprintf(b, sizeof b, f, x);
+  return b;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  return io::run_main("sdv_fit_info", [&] {
+    io::Cli cli("sdv_fit_info",
+                "Per state dimension, how well a phase-1 fit's transition model T and guidance model g predict a\n"
+                "dataset (RMS of each model's mean minus the data, in the models' normalised units, and in raw\n"
+                "units through the normaliser's std), and the penalty lambda * ||mu_g(s) - s'|| of Eq. 4 on the\n"
+                "data's own transitions (s' the data's next state, a sample of T, T's mean) against the reward\n"
+                "in the same units. The guidance model does not see the action: its error on the data is the\n"
+                "spread of s' that the behaviour's action noise causes, a floor under the penalty of a policy\n"
+                "that acts as the data does. The model flags must be the run's (its config.json), else the\n"
+                "file is refused naming what differs.");
+    cli.option("models", "", "a fit.bin or models.bin written by sdv_train")
+        .option("dataset", "", "the D4RL-layout HDF5 file (or Minari dataset) the fit was trained on")
+        .option("preset", "", "the run's preset (architectures, normalisation, reward scaling, lambda); default: "
+                              "<env>-<kind> from the dataset's metadata")
+        .option("lambda", "", "penalty coefficient (default: the preset's)")
+        .option("t-width", "", "transition model width, as the run's (default: the preset's)")
+        .option("t-depth", "", "transition model hidden layers (default: the preset's)")
+        .option("g-width", "", "guidance model width (default: the preset's)")
+        .option("g-depth", "", "guidance model hidden layers (default: the preset's)")
+        .option("variance", "", "independent | dependent (default: the preset's)")
+        .option("predict-delta", "", "1: the models predict s' - s (default: the preset's)")
+        .option("normalize", "", "1: the run standardised states (default: the preset's)")
+        .option("reward-scaling", "", "none | iql | maxabs (default: the preset's)")
+        .option("penalty-norm", "l2", "l2 | l1, as sdv_train's --penalty-norm")
+        .option("samples", "20000", "transitions measured, evenly spaced over the dataset")
+        .option("compare", "", "a second fit.bin or models.bin of the same data, shown beside the first")
+        .option("json", "", "also write the figures to this JSON file");
+    if (!cli.parse(argc, argv)) return 0;
+    // Every flag's value is checked before any file is read.
+    algo::SdvConfig probe = algo::make_config(1, 1, "");
+    apply_run_settings(cli, probe);
+    const std::string norm_name = cli.str("penalty-norm");
+    if (norm_name != "l2" && norm_name != "l1")
+      throw InvalidArgument("unknown --penalty-norm '" + norm_name + "'", "sdv_fit_info", "l2 or l1", norm_name);
+    const Index samples = cli.integer("samples", 1, 100000000);
+    const std::string out_json = cli.str("json");
+    if (cli.has("json")) io::check_output_file(out_json, "--json", "sdv_fit_info");
+    for (const char* required : {"models", "dataset"})
+      if (cli.str(required).empty())
+        throw InvalidArgument(std::string("--") + required + " is required", "sdv_fit_info",
+                              std::string("--") + required + " FILE", "nothing");
+
+    const std::string source = cli.str("dataset");
+    const data::Dataset ds = data::is_minari_hdf5(source) ? data::load_minari_hdf5(source) : data::load_d4rl_hdf5(source);
+    std::string preset = cli.str("preset");
+    if (preset.empty()) {
+      std::string env = ds.metadata.env.substr(0, ds.metadata.env.find('-'));
+      preset = env + "-" + ds.metadata.kind;
+      if (!algo::task_presets().count(preset))
+        throw InvalidArgument("no preset for the dataset's metadata; give --preset", source, algo::preset_names(),
+                              "env '" + ds.metadata.env + "', kind '" + ds.metadata.kind + "'");
+    } else if (!algo::task_presets().count(preset)) {
+      throw InvalidArgument("unknown --preset '" + preset + "'", "sdv_fit_info", algo::preset_names(), preset);
+    }
+    algo::SdvConfig cfg = algo::make_config(ds.obs_dim(), ds.act_dim(), preset);
+    apply_run_settings(cli, cfg);
+    cfg.shaping.norm = algo::penalty_norm_from_string(norm_name);
+
+    const LoadedModels a = load_models(cli.str("models"), cfg, ds);
+    const data::RewardScale rs = algo::reward_scale_for(cfg, ds);
+    const algo::ModelErrors e = algo::measure_model_errors(a.models, ds, rs, cfg.shaping, samples);
+    std::optional<algo::ModelDistance> dist;
+    if (!cli.str("compare").empty()) {
+      const LoadedModels b = load_models(cli.str("compare"), cfg, ds);
+      dist = algo::measure_model_distance(a.models, b.models, ds, samples);
+    }
+
+    const Index O = ds.obs_dim();
+    std::cout << "models:      " << cli.str("models") << "\n";
+    if (a.fit) {
+      const auto& f = *a.fit;
+      const auto& d = f.diagnostics;
+      std::cout << "phase 1:     " << algo::to_string(static_cast<algo::Variant>(f.variant)) << ", alpha " << f.alpha
+                << ", " << f.steps_done << " of " << f.model_steps << " steps"
+                << (f.converged ? " (ended by the convergence criteria)" : "") << ", " << fmt(f.phase1_seconds, "%.0f")
+                << " s\n";
+      if (std::isfinite(d.v_mean))
+        std::cout << "             mean V " << fmt(d.v_mean, "%.2f") << ", mean Q " << fmt(d.q_mean, "%.2f")
+                  << ", weights at w_max: T " << fmt(d.t_at_cap, "%.3f") << ", g " << fmt(d.g_at_cap, "%.3f") << "\n";
+      else
+        std::cout << "             no value functions (alpha 0: unweighted likelihood)\n";
+    }
+    std::cout << "dataset:     " << source << " (" << ds.size() << " transitions, " << e.transitions
+              << " measured), preset " << preset << "\n\n"
+              << "dim   data std   T rms (norm.)   g rms (norm.)   g rms (raw)   share of g's sq. error"
+              << (dist ? "   |mu_T - mu_T'|   |mu_g - mu_g'|" : "") << "\n";
+    double g_total = 0;
+    for (double x : e.g_rms) g_total += x * x;
+    for (Index k = 0; k < O; ++k) {
+      const auto i = static_cast<std::size_t>(k);
+      char line[200];
+      std::snprintf(line, sizeof line, "%3ld   %8.4f   %13.4f   %13.4f   %11.4f   %22.3f", static_cast<long>(k),
+                    e.state_std[i], e.t_rms[i], e.g_rms[i], e.g_rms[i] * e.state_std[i],
+                    g_total > 0 ? e.g_rms[i] * e.g_rms[i] / g_total : 0.0);
+      std::cout << line;
+      if (dist) {
+        std::snprintf(line, sizeof line, "   %14.4f   %14.4f", dist->t_rms[i], dist->g_rms[i]);
+        std::cout << line;
+      }
+      std::cout << "\n";
+    }
+    std::cout << "reward (model units): data mean " << fmt(e.reward_mean) << ", T's mean " << fmt(e.t_reward_mean)
+              << ", T's rms error " << fmt(e.t_rms[static_cast<std::size_t>(O)])
+              << (dist ? ", |mu_T - mu_T'| " + fmt(dist->t_rms[static_cast<std::size_t>(O)]) : "") << "\n\n";
+    const double lam = cfg.shaping.lambda;
+    std::cout << "distance ||mu_g(s) - s'|| (" << cli.str("penalty-norm") << ", normalised), mean over the data, and the "
+              << "penalty at lambda " << lam << ":\n"
+              << "  s' the data's next state: " << fmt(e.dist_data) << "  -> penalty " << fmt(lam * e.dist_data) << "\n"
+              << "  s' sampled from T(s, a):  " << fmt(e.dist_sample) << "  -> penalty " << fmt(lam * e.dist_sample)
+              << "  (what a rollout with the data's own action pays)\n"
+              << "  s' T's mean:              " << fmt(e.dist_t_mean) << "  -> penalty " << fmt(lam * e.dist_t_mean) << "\n"
+              << "  against the data's mean reward " << fmt(e.reward_mean) << ": shaped reward "
+              << fmt(e.reward_mean - lam * e.dist_sample) << "\n";
+
+    if (!out_json.empty()) {
+      using io::Json;
+      std::vector<std::pair<std::string, std::string>> kv = {
+          {"models", Json::str(cli.str("models"))},
+          {"dataset", Json::str(source)},
+          {"preset", Json::str(preset)},
+          {"transitions", Json::num(static_cast<double>(e.transitions))},
+          {"lambda", Json::num(lam)},
+          {"penalty_norm", Json::str(cli.str("penalty-norm"))},
+          {"state_std", Json::array(e.state_std)},
+          {"t_rms", Json::array(e.t_rms)},
+          {"g_rms", Json::array(e.g_rms)},
+          {"reward_mean", Json::num(e.reward_mean)},
+          {"t_reward_mean", Json::num(e.t_reward_mean)},
+          {"dist_data", Json::num(e.dist_data)},
+          {"dist_sample", Json::num(e.dist_sample)},
+          {"dist_t_mean", Json::num(e.dist_t_mean)}};
+      if (dist) {
+        kv.push_back({"compare", Json::str(cli.str("compare"))});
+        kv.push_back({"compare_t_rms", Json::array(dist->t_rms)});
+        kv.push_back({"compare_g_rms", Json::array(dist->g_rms)});
+      }
+      write_file_atomically(out_json, Json::object(kv) + "\n");
+    }
+    return 0;
+  });
+}
