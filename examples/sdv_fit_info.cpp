@@ -4,10 +4,12 @@
 // with. --compare FILE2 puts a second fit of the same data beside it (e.g. alpha = 10 against
 // alpha = 0: how far the advantage weighting moved each model). Exit codes: 0 done; 2 bad
 // arguments or files.
+#include <sdv/algo/guidance_follower.hpp>
 #include <sdv/algo/model_errors.hpp>
 #include <sdv/algo/sdv.hpp>
 #include <sdv/data/d4rl_hdf5.hpp>
 #include <sdv/data/minari_hdf5.hpp>
+#include <sdv/envs/builtin.hpp>
 #include <sdv/io/checkpoint.hpp>
 #include <sdv/io/cli.hpp>
 #include <sdv/io/json.hpp>
@@ -108,6 +110,11 @@ int main(int argc, char** argv) {
         .option("penalty-norm", "l2", "l2 | l1, as sdv_train's --penalty-norm")
         .option("samples", "20000", "transitions measured, evenly spaced over the dataset")
         .option("compare", "", "a second fit.bin or models.bin of the same data, shown beside the first")
+        .option("follow", "0", "episodes of g's follower in the environment: each step the action whose T-predicted next "
+                               "state is nearest g's mean (0: off)")
+        .option("env", "", "environment for --follow (default: the dataset's, from its metadata)")
+        .option("candidates", "512", "candidate actions per search round of the follower (3 rounds)")
+        .option("seed", "0", "seed of T's samples and of the follower's episodes and search")
         .option("json", "", "also write the figures to this JSON file");
     if (!cli.parse(argc, argv)) return 0;
     // Every flag's value is checked before any file is read.
@@ -117,6 +124,9 @@ int main(int argc, char** argv) {
     if (norm_name != "l2" && norm_name != "l1")
       throw InvalidArgument("unknown --penalty-norm '" + norm_name + "'", "sdv_fit_info", "l2 or l1", norm_name);
     const Index samples = cli.integer("samples", 1, 100000000);
+    const int follow = static_cast<int>(cli.integer("follow", 0, 1000000));
+    const Index candidates = cli.integer("candidates", 1, 1 << 20);
+    const auto seed = static_cast<std::uint64_t>(cli.integer("seed", 0, INT64_MAX));
     const std::string out_json = cli.str("json");
     if (cli.has("json")) io::check_output_file(out_json, "--json", "sdv_fit_info");
     for (const char* required : {"models", "dataset"})
@@ -142,11 +152,28 @@ int main(int argc, char** argv) {
 
     const LoadedModels a = load_models(cli.str("models"), cfg, ds);
     const data::RewardScale rs = algo::reward_scale_for(cfg, ds);
-    const algo::ModelErrors e = algo::measure_model_errors(a.models, ds, rs, cfg.shaping, samples);
+    const algo::ModelErrors e = algo::measure_model_errors(a.models, ds, rs, cfg.shaping, samples, seed);
+    std::optional<LoadedModels> b;
     std::optional<algo::ModelDistance> dist;
     if (!cli.str("compare").empty()) {
-      const LoadedModels b = load_models(cli.str("compare"), cfg, ds);
-      dist = algo::measure_model_distance(a.models, b.models, ds, samples);
+      b = load_models(cli.str("compare"), cfg, ds);
+      dist = algo::measure_model_distance(a.models, b->models, ds, samples);
+    }
+    // g's follower, for each fit, in the environment the data came from.
+    std::vector<algo::FollowerResult> followed;
+    std::string env_name = cli.str("env");
+    if (follow > 0) {
+      if (env_name.empty()) env_name = ds.metadata.env.substr(0, ds.metadata.env.find('-'));
+      algo::FollowerConfig fc;
+      fc.candidates = candidates;
+      fc.norm = cfg.shaping.norm;
+      for (const LoadedModels* m : {&a, b ? static_cast<const LoadedModels*>(&*b) : nullptr}) {
+        if (!m) continue;
+        Rng rng(seed);
+        followed.push_back(envs::with_builtin_environment(env_name, [&](auto env, auto) {
+          return algo::evaluate_follower(m->models, env, follow, fc, rng);
+        }));
+      }
     }
 
     const Index O = ds.obs_dim();
@@ -196,6 +223,15 @@ int main(int argc, char** argv) {
               << "  against the data's mean reward " << fmt(e.reward_mean) << ": shaped reward "
               << fmt(e.reward_mean - lam * e.dist_sample) << "\n";
 
+    for (std::size_t i = 0; i < followed.size(); ++i) {
+      const auto& f = followed[i];
+      std::cout << "\ng's follower in " << env_name << (i == 0 ? "" : " (--compare fit)") << ", " << follow
+                << " episodes: score " << fmt(f.mean_score, "%.1f") << " (episodes";
+      for (double x : f.scores) std::cout << " " << fmt(x, "%.1f");
+      std::cout << "), mean length " << fmt(f.mean_length, "%.0f") << ", mean distance reached " << fmt(f.mean_distance)
+                << " (penalty " << fmt(lam * f.mean_distance) << ")\n";
+    }
+
     if (!out_json.empty()) {
       using io::Json;
       std::vector<std::pair<std::string, std::string>> kv = {
@@ -217,6 +253,15 @@ int main(int argc, char** argv) {
         kv.push_back({"compare", Json::str(cli.str("compare"))});
         kv.push_back({"compare_t_rms", Json::array(dist->t_rms)});
         kv.push_back({"compare_g_rms", Json::array(dist->g_rms)});
+      }
+      for (std::size_t i = 0; i < followed.size(); ++i) {
+        const std::string k = i == 0 ? "follower" : "compare_follower";
+        kv.push_back({k, Json::object({{"env", Json::str(env_name)},
+                                       {"scores", Json::array(followed[i].scores)},
+                                       {"mean_score", Json::num(followed[i].mean_score)},
+                                       {"mean_length", Json::num(followed[i].mean_length)},
+                                       {"mean_distance", Json::num(followed[i].mean_distance)}},
+                                      2)});
       }
       write_file_atomically(out_json, Json::object(kv) + "\n");
     }

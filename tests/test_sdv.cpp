@@ -6,6 +6,8 @@
 #include <sdv/io/checkpoint.hpp>
 
 #include <sdv/algo/learned_mdp.hpp>
+#include <sdv/algo/guidance_follower.hpp>
+#include <sdv/envs/toy.hpp>
 #include <sdv/algo/model_errors.hpp>
 #include <sdv/algo/reward_shaper.hpp>
 #include <sdv/algo/rollout.hpp>
@@ -950,4 +952,49 @@ TEST(ModelErrors, DistanceBetweenTwoFitsIsTheDifferenceOfTheirMeansAndNeedsTheSa
   wrong.observations.conservativeResize(2, 40);
   wrong.next_observations.conservativeResize(2, 40);
   EXPECT_THROW(algo::measure_model_errors(a, wrong, data::RewardScale{}, algo::ShapingConfig{}, 10), InvalidArgument);
+}
+
+TEST(GuidanceFollower, TakesTheActionWhosePredictedNextStateIsNearestTheGuidanceMean) {
+  // T (identity activations) predicts s' = 0.5 s + a and reward 0; g says s' = 0.3 whatever s.
+  // From s = 0.4 the follower should act a = 0.3 - 0.2 = 0.1; no action reaches 1.9 (a <= 1).
+  algo::ModelsConfig c;
+  c.obs_dim = 1;
+  c.act_dim = 1;
+  c.transition_width = c.guidance_width = 2;
+  c.transition_depth = c.guidance_depth = 1;
+  c.transition_activation = nn::Activation::Identity;
+  Rng init(1);
+  algo::SdvModels<double> m(c, data::Normalizer<double>(1), init);
+  m.transition.params().setZero();
+  m.guidance.params().setZero();
+  auto& tn = m.transition.net();
+  tn.weight(0)(0, 0) = 0.5;  // hidden 0 = 0.5 s
+  tn.weight(0)(1, 1) = 1.0;  // hidden 1 = a
+  tn.weight(1)(0, 0) = tn.weight(1)(0, 1) = 1.0;  // s' = hidden 0 + hidden 1
+  m.guidance.net().bias(m.guidance.net().num_layers() - 1)(0) = 0.3;
+  algo::FollowerConfig fc;
+  fc.candidates = 64;
+  algo::GuidanceFollower<double> f(m, fc);
+  Rng rng(2);
+  Eigen::VectorXd s(1);
+  s << 0.4;
+  double d = -1;
+  EXPECT_NEAR(f.act(s, rng, d)(0), 0.1, 0.005);
+  EXPECT_LT(d, 0.005);
+  m.guidance.net().bias(m.guidance.net().num_layers() - 1)(0) = 1.9;
+  algo::GuidanceFollower<double> g(m, fc);
+  EXPECT_NEAR(g.act(s, rng, d)(0), 1.0, 1e-12);  // the bound, the nearest it can get
+  EXPECT_NEAR(d, 1.9 - 1.2, 1e-12);
+
+  // In an environment: one-step toy episodes, a score per episode; same seed, same episodes.
+  envs::ToyContinuous env;
+  Rng r1(5), r2(5);
+  const auto a = algo::evaluate_follower(m, env, 3, fc, r1);
+  const auto b = algo::evaluate_follower(m, env, 3, fc, r2);
+  ASSERT_EQ(a.scores.size(), 3u);
+  EXPECT_EQ(a.mean_length, 1.0);
+  EXPECT_EQ(a.scores, b.scores);
+  EXPECT_TRUE(std::isfinite(a.mean_score));
+  fc.candidates = 0;
+  EXPECT_THROW(algo::GuidanceFollower<double>(m, fc), InvalidArgument);
 }
