@@ -552,7 +552,8 @@ int train(const io::Cli& cli, Env env, Term term, bool resuming, const std::vect
     {
       const std::vector<std::string> cols = {"epoch", "step", "return", "return_std", "normalised_score", "critic_loss", "actor_loss",
                          "alpha", "entropy", "q_mean", "rollout_transitions", "rollout_terminated", "rollout_reward",
-                         "rollout_penalty", "rollout_raw_reward", "rollout_termination_rate"};
+                         "rollout_penalty", "rollout_raw_reward", "rollout_termination_rate", "eval_mean_length",
+                         "eval_terminated"};
       const std::string path = (dir / "policy.csv").string();
       auto log = resumed ? io::CsvLogger::resume(path, cols, static_cast<double>(run.epochs_done()))
                          : io::CsvLogger(path, cols);
@@ -563,7 +564,8 @@ int train(const io::Cli& cli, Env env, Term term, bool resuming, const std::vect
                  static_cast<double>(r.rollout.terminated), r.rollout.mean_reward, r.rollout.mean_penalty,
                  r.rollout.mean_raw_reward,
                  cfg.variant == algo::Variant::Bc ? NAN
-                     : static_cast<double>(r.rollout.terminated) / static_cast<double>(cfg.rollout.num_starts)});
+                     : static_cast<double>(r.rollout.terminated) / static_cast<double>(cfg.rollout.num_starts),
+                 r.evaluated ? r.eval.mean_length : NAN, r.evaluated ? r.eval.terminated_fraction : NAN});
         if (!r.evaluated) return;
         const double done = static_cast<double>(cfg.model_steps) * (run.uses_values() ? 3.0 : 1.0) +
                             static_cast<double>(r.step);

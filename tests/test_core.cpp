@@ -175,3 +175,37 @@ TEST(Progress, SkippedWorkIsNotCountedInTheRate) {
   EXPECT_EQ(io::Progress::duration(3 * 3600 + 120), "3h02m");
   EXPECT_EQ(io::Progress::duration(12.4), "12s");
 }
+
+#include <sdv/io/csv_logger.hpp>
+
+#include <fstream>
+#include <sstream>
+
+#include <unistd.h>
+
+// A run resumed by a program that logs more columns (appended at the end) keeps the old rows up
+// to the checkpoint, padded with NaN, so every row has the new header's width.
+TEST(CsvLogger, ResumeKeepsRowsUpToTheStepAndPadsThoseOfAnOlderNarrowerLog) {
+  const std::string path = (std::filesystem::temp_directory_path() / ("sdv_csv_resume_" + std::to_string(::getpid()) + ".csv")).string();
+  {
+    std::ofstream f(path);
+    f << "epoch,score\n1,10\n2,20\n3,30\n";
+  }
+  {
+    auto log = sdv::io::CsvLogger::resume(path, {"epoch", "score", "length", "falls"}, 2);
+    log.row({3, 31, 400, 0.5});
+  }
+  std::ifstream in(path);
+  std::stringstream text;
+  text << in.rdbuf();
+  EXPECT_EQ(text.str(), "epoch,score,length,falls\n1,10,nan,nan\n2,20,nan,nan\n3,31,400,0.5\n");
+  // The same columns: rows kept as they were.
+  {
+    auto log = sdv::io::CsvLogger::resume(path, {"epoch", "score", "length", "falls"}, 1);
+  }
+  std::ifstream again(path);
+  std::stringstream t2;
+  t2 << again.rdbuf();
+  EXPECT_EQ(t2.str(), "epoch,score,length,falls\n1,10,nan,nan\n");
+  std::filesystem::remove(path);
+}

@@ -318,10 +318,58 @@ TEST(Evaluate, BatchedEpisodesEqualSequentialOnes) {
     const auto bat = rl::evaluate_batched(env, batched, 7, r);
     EXPECT_EQ(bat.returns, seq.returns) << threads << " thread(s)";
     EXPECT_EQ(bat.normalized_mean, seq.normalized_mean);
+    EXPECT_EQ(bat.lengths, seq.lengths);
+    EXPECT_EQ(bat.terminated, seq.terminated);
   }
+  // Pendulum ends at its time limit only: every episode runs 200 steps, none terminates.
+  EXPECT_EQ(seq.lengths, std::vector<int>(7, env.max_episode_steps()));
+  EXPECT_EQ(seq.mean_length, env.max_episode_steps());
+  EXPECT_EQ(seq.terminated_fraction, 0.0);
 #if defined(_OPENMP)
   omp_set_num_threads(1);
 #endif
   auto wrong = [&](const Eigen::MatrixXd& o, Eigen::MatrixXd& a) { a.resize(2, o.cols()); };
   EXPECT_THROW(rl::evaluate_batched(env, wrong, 3, r2), InvalidArgument);
+}
+
+namespace {
+// Falls (terminates) after 3 steps in odd episodes; otherwise runs to its 5-step limit.
+struct FallsEveryOtherEpisode {
+  int episode = -1, t = 0;
+  Index obs_dim() const { return 1; }
+  Index act_dim() const { return 1; }
+  int max_episode_steps() const { return 5; }
+  std::string name() const { return "falls-every-other-episode"; }
+  envs::ReferenceReturns reference_returns() const { return {0.0, 5.0}; }
+  void reset(Rng&, Eigen::VectorXd& obs) {
+    ++episode;
+    t = 0;
+    obs = Eigen::VectorXd::Zero(1);
+  }
+  envs::StepResult step(const Eigen::VectorXd&, Eigen::VectorXd& next) {
+    ++t;
+    next = Eigen::VectorXd::Constant(1, t);
+    const bool falls = episode % 2 == 1 && t == 3;
+    return {1.0, falls, !falls && t == max_episode_steps()};
+  }
+};
+}  // namespace
+
+TEST(Evaluate, CountsEpisodeLengthsAndTerminationsApartFromTheTimeLimit) {
+  static_assert(envs::check_environment<FallsEveryOtherEpisode>());
+  auto single = [](const Eigen::VectorXd&, Eigen::VectorXd& a) { a = Eigen::VectorXd::Zero(1); };
+  auto batched = [](const Eigen::MatrixXd& o, Eigen::MatrixXd& a) { a = Eigen::MatrixXd::Zero(1, o.cols()); };
+  Rng r1(1), r2(1);
+  // evaluate() steps one copy of the environment through all episodes (0, 1, 2, 3).
+  const auto seq = rl::evaluate(FallsEveryOtherEpisode{}, single, 4, r1);
+  EXPECT_EQ(seq.lengths, (std::vector<int>{5, 3, 5, 3}));
+  EXPECT_EQ(seq.terminated, (std::vector<char>{0, 1, 0, 1}));
+  EXPECT_EQ(seq.mean_length, 4.0);
+  EXPECT_EQ(seq.terminated_fraction, 0.5);
+  EXPECT_EQ(seq.returns, (std::vector<double>{5, 3, 5, 3}));
+  FallsEveryOtherEpisode odd;
+  odd.episode = 0;  // evaluate_batched gives each episode its own copy: each resets once, to episode 1, and falls
+  const auto bat = rl::evaluate_batched(odd, batched, 3, r2);
+  EXPECT_EQ(bat.lengths, (std::vector<int>{3, 3, 3}));
+  EXPECT_EQ(bat.terminated_fraction, 1.0);
 }

@@ -221,6 +221,9 @@ py::dict eval_dict(const rl::EvalResult& e) {
   d["mean"] = e.mean;
   d["std"] = e.stddev;
   d["normalised_score"] = e.normalized_mean;
+  d["lengths"] = e.lengths;
+  d["mean_length"] = e.mean_length;
+  d["terminated_fraction"] = e.terminated_fraction;
   return d;
 }
 
@@ -232,6 +235,8 @@ py::dict policy_row(const algo::PolicyLogRow& r) {
   d["return"] = r.evaluated ? r.eval.mean : NAN;
   d["return_std"] = r.evaluated ? r.eval.stddev : NAN;
   d["normalised_score"] = r.evaluated ? r.eval.normalized_mean : NAN;
+  d["eval_mean_length"] = r.evaluated ? r.eval.mean_length : NAN;
+  d["eval_terminated"] = r.evaluated ? r.eval.terminated_fraction : NAN;
   d["critic_loss"] = r.sac.critic_loss;
   d["actor_loss"] = r.sac.actor_loss;
   d["alpha"] = r.sac.alpha;

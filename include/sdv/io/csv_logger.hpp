@@ -2,6 +2,7 @@
 // A CSV file with a fixed header, flushed after every row so a crashed run keeps its log.
 #include <sdv/core/error.hpp>
 
+#include <algorithm>
 #include <fstream>
 #include <initializer_list>
 #include <string>
@@ -29,9 +30,17 @@ class CsvLogger {
     std::vector<std::string> keep;
     std::string line;
     bool header = true;
+    std::string padding;
     while (std::getline(in, line)) {
-      if (header) { header = false; continue; }
-      if (!line.empty() && std::stod(line.substr(0, line.find(','))) <= last_step) keep.push_back(line);
+      if (header) {
+        header = false;
+        // A log begun by an older program with fewer columns (new ones are appended at the end):
+        // its rows get NaN in the columns it did not have, so every row has the header's width.
+        const auto old_cols = static_cast<std::size_t>(std::count(line.begin(), line.end(), ',')) + 1;
+        for (std::size_t c = old_cols; c < columns.size(); ++c) padding += ",nan";
+        continue;
+      }
+      if (!line.empty() && std::stod(line.substr(0, line.find(','))) <= last_step) keep.push_back(line + padding);
     }
     CsvLogger log(path, std::move(columns));
     for (const auto& l : keep) log.out_ << l << '\n';

@@ -13,11 +13,15 @@ namespace sdv::rl {
 
 struct EvalResult {
   std::vector<double> returns;
+  std::vector<int> lengths;        // steps of each episode
+  std::vector<char> terminated;    // 1: the episode ended in a terminal state (a fall), not at the time limit
   double mean = 0, stddev = 0;
   double normalized_mean = 0;  // D4RL-style normalised score of the mean return (x100)
+  double mean_length = 0, terminated_fraction = 0;
 };
 
-/// Mean, standard deviation and normalised score of the returns in `r`.
+/// Mean, standard deviation and normalised score of the returns in `r`, and the episodes' mean
+/// length and fraction terminated.
 inline void summarize(EvalResult& r, const envs::ReferenceReturns& ref) {
   const auto n = static_cast<double>(r.returns.size());
   double s = 0, s2 = 0;
@@ -26,6 +30,11 @@ inline void summarize(EvalResult& r, const envs::ReferenceReturns& ref) {
   for (double x : r.returns) s2 += (x - r.mean) * (x - r.mean);
   r.stddev = std::sqrt(s2 / n);
   r.normalized_mean = envs::normalized_score(r.mean, ref);
+  double len = 0, term = 0;
+  for (int l : r.lengths) len += l;
+  for (char t : r.terminated) term += t;
+  r.mean_length = len / n;
+  r.terminated_fraction = term / n;
 }
 
 /// Runs `episodes` episodes with actions from policy(obs, action). The environment is taken by
@@ -38,14 +47,20 @@ EvalResult evaluate(Env env, Policy&& policy, int episodes, Rng& rng) {
   for (int e = 0; e < episodes; ++e) {
     env.reset(rng, obs);
     double ret = 0;
+    int len = 0;
     for (;;) {
       policy(obs, action);
       const auto step = env.step(action, next);
       ret += step.reward;
+      ++len;
       obs.swap(next);
-      if (step.terminated || step.truncated) break;
+      if (step.terminated || step.truncated) {
+        r.terminated.push_back(step.terminated ? 1 : 0);
+        break;
+      }
     }
     r.returns.push_back(ret);
+    r.lengths.push_back(len);
   }
   summarize(r, env.reference_returns());
   return r;
@@ -65,6 +80,8 @@ EvalResult evaluate_batched(const Env& env, BatchPolicy&& policy, int episodes, 
   std::vector<int> running;
   EvalResult r;
   r.returns.assign(envs.size(), 0.0);
+  r.lengths.assign(envs.size(), 0);
+  r.terminated.assign(envs.size(), 0);
   for (int e = 0; e < episodes; ++e) {
     envs[e].reset(rng, obs[e]);
     running.push_back(e);
@@ -86,6 +103,8 @@ EvalResult evaluate_batched(const Env& env, BatchPolicy&& policy, int episodes, 
       Eigen::VectorXd action = batch_act.col(i), next;
       const auto step = envs[e].step(action, next);
       r.returns[e] += step.reward;
+      r.lengths[e] += 1;
+      r.terminated[e] = step.terminated ? 1 : 0;
       obs[e].swap(next);
       finished[e] = step.terminated || step.truncated;
     });
