@@ -140,6 +140,9 @@ def test_python_env_is_usable_for_evaluation():
         returns.append(total)
     assert result["returns"] == pytest.approx(returns, rel=1e-12)
     assert result["normalised_score"] == pytest.approx(100 * (np.mean(returns) - ref[0]) / (ref[1] - ref[0]))
+    # Pendulum stops at its time limit only: 200 steps per episode, no falls.
+    assert result["lengths"] == [200, 200] and result["mean_length"] == 200
+    assert result["terminated_fraction"] == 0
     again = sdv.evaluate(policy, SeedRecorder(), episodes=2, seed=1, reference_returns=ref)
     assert again["returns"] == result["returns"]
     # Without reference returns the score is the return itself.
