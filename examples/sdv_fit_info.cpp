@@ -61,17 +61,10 @@ void apply_run_settings(const io::Cli& cli, algo::SdvConfig& c) {
   if (given("predict-delta")) c.models.predict_delta = cli.integer("predict-delta", 0, 1) == 1;
   if (given("normalize")) c.normalize_states = cli.integer("normalize", 0, 1) == 1;
   if (given("variance")) {
-    const auto v = cli.str("variance");
-    if (v == "independent") c.models.variance = models::VarianceMode::StateIndependent;
-    else if (v == "dependent") c.models.variance = models::VarianceMode::StateDependent;
-    else throw InvalidArgument("unknown --variance '" + v + "'", "sdv_fit_info", "independent or dependent", v);
+    c.models.variance = models::variance_mode_from_string(cli.str("variance"), "--variance", "sdv_fit_info");
   }
   if (given("reward-scaling")) {
-    const auto v = cli.str("reward-scaling");
-    if (v == "none") c.reward_scaling = algo::RewardScaling::None;
-    else if (v == "iql") c.reward_scaling = algo::RewardScaling::Iql;
-    else if (v == "maxabs") c.reward_scaling = algo::RewardScaling::MaxAbs;
-    else throw InvalidArgument("unknown --reward-scaling '" + v + "'", "sdv_fit_info", "none, iql or maxabs", v);
+    c.reward_scaling = algo::reward_scaling_from_string(cli.str("reward-scaling"), "--reward-scaling", "sdv_fit_info");
   }
 }
 

@@ -142,19 +142,12 @@ algo::SdvConfig resolve(const io::Cli& cli, Index obs_dim, Index act_dim, const 
   set_i("g-width", c.models.guidance_width, 1, 1 << 16);
   set_i("g-depth", c.models.guidance_depth, 1, 64);
   if (cli.has("variance")) {
-    const auto v = cli.str("variance");
-    if (v == "independent") c.models.variance = models::VarianceMode::StateIndependent;
-    else if (v == "dependent") c.models.variance = models::VarianceMode::StateDependent;
-    else throw InvalidArgument("unknown --variance '" + v + "'", "sdv_train", "independent or dependent", v);
+    c.models.variance = models::variance_mode_from_string(cli.str("variance"), "--variance", "sdv_train");
   }
   set_b("predict-delta", c.models.predict_delta);
   set_b("normalize", c.normalize_states);
   if (cli.has("reward-scaling")) {
-    const auto v = cli.str("reward-scaling");
-    if (v == "none") c.reward_scaling = algo::RewardScaling::None;
-    else if (v == "iql") c.reward_scaling = algo::RewardScaling::Iql;
-    else if (v == "maxabs") c.reward_scaling = algo::RewardScaling::MaxAbs;
-    else throw InvalidArgument("unknown --reward-scaling '" + v + "'", "sdv_train", "none, iql or maxabs", v);
+    c.reward_scaling = algo::reward_scaling_from_string(cli.str("reward-scaling"), "--reward-scaling", "sdv_train");
   }
   set_d("holdout", c.holdout_fraction, 0, 0.99);
   set_i("log-every", c.log_every, 1);

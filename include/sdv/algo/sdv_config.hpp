@@ -45,6 +45,14 @@ inline Variant variant_from_string(const std::string& s) {
 /// exp(alpha * A) saturate, e.g. Pendulum's rewards of -16..0).
 enum class RewardScaling { None, Iql, MaxAbs };
 
+/// "none" | "iql" | "maxabs": the value `v` of `flag` (named in the error, located at `where`).
+inline RewardScaling reward_scaling_from_string(const std::string& v, const std::string& flag, const std::string& where) {
+  if (v == "none") return RewardScaling::None;
+  if (v == "iql") return RewardScaling::Iql;
+  if (v == "maxabs") return RewardScaling::MaxAbs;
+  throw InvalidArgument("unknown " + flag + " '" + v + "'", where, "none, iql or maxabs", v);
+}
+
 struct SdvConfig {
   // phase 1: models and values
   std::int64_t model_steps = 500000;

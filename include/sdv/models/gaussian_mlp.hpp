@@ -19,10 +19,18 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <string>
 
 namespace sdv::models {
 
 enum class VarianceMode : std::uint8_t { StateIndependent = 0, StateDependent = 1 };
+
+/// "independent" | "dependent": the value `v` of `flag` (named in the error, located at `where`).
+inline VarianceMode variance_mode_from_string(const std::string& v, const std::string& flag, const std::string& where) {
+  if (v == "independent") return VarianceMode::StateIndependent;
+  if (v == "dependent") return VarianceMode::StateDependent;
+  throw InvalidArgument("unknown " + flag + " '" + v + "'", where, "independent or dependent", v);
+}
 
 struct GaussianMlpConfig {
   Index in_dim = 1;
