@@ -14,6 +14,7 @@
 #include <sdv/core/error.hpp>
 #include <sdv/core/rng.hpp>
 #include <sdv/envs/environment.hpp>
+#include <sdv/rl/evaluate.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -90,38 +91,30 @@ struct FollowerResult {
   double mean_score = 0, mean_distance = 0, mean_length = 0;
 };
 
-/// Runs the follower for `episodes` episodes in `env` (resets from `rng`).
+/// Runs the follower for `episodes` episodes in `env` (resets from `rng`), through rl::evaluate.
 template <envs::Environment Env, class S>
-FollowerResult evaluate_follower(const SdvModels<S>& models, Env& env, int episodes, const FollowerConfig& cfg,
+FollowerResult evaluate_follower(const SdvModels<S>& models, const Env& env, int episodes, const FollowerConfig& cfg,
                                  Rng& rng) {
-  require(episodes >= 1, "number of episodes must be positive", "evaluate_follower", ">= 1", to_text(episodes));
   require(env.obs_dim() == models.cfg.obs_dim && env.act_dim() == models.cfg.act_dim,
           "environment and models dimensions disagree", "evaluate_follower",
           "obs " + to_text(models.cfg.obs_dim) + ", act " + to_text(models.cfg.act_dim) + " (models)",
           "obs " + to_text(env.obs_dim()) + ", act " + to_text(env.act_dim()) + " (environment)");
   GuidanceFollower<S> follower(models, cfg);
+  double dist_sum = 0;
+  const rl::EvalResult e = rl::evaluate(
+      env,
+      [&](const Eigen::VectorXd& obs, Eigen::VectorXd& action) {
+        double d = 0;
+        action = follower.act(obs, rng, d);
+        dist_sum += d;
+      },
+      episodes, rng);
   FollowerResult r;
-  Eigen::VectorXd obs(env.obs_dim()), next(env.obs_dim());
-  double dist_sum = 0, steps = 0;
-  for (int e = 0; e < episodes; ++e) {
-    env.reset(rng, obs);
-    double ret = 0;
-    for (int t = 0; t < env.max_episode_steps(); ++t) {
-      double d = 0;
-      const Eigen::VectorXd a = follower.act(obs, rng, d);
-      const envs::StepResult s = env.step(a, next);
-      ret += s.reward;
-      dist_sum += d;
-      steps += 1;
-      obs = next;
-      if (s.terminated || s.truncated) break;
-    }
-    r.returns.push_back(ret);
-    r.scores.push_back(envs::normalized_score(ret, env.reference_returns()));
-  }
-  for (double s : r.scores) r.mean_score += s / episodes;
-  r.mean_distance = dist_sum / steps;
-  r.mean_length = steps / episodes;
+  r.returns = e.returns;
+  for (double ret : e.returns) r.scores.push_back(envs::normalized_score(ret, env.reference_returns()));
+  r.mean_score = e.normalized_mean;
+  r.mean_length = e.mean_length;
+  r.mean_distance = dist_sum / (e.mean_length * episodes);
   return r;
 }
 
