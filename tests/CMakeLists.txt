@@ -66,7 +66,7 @@ if(TARGET sdv_train AND TARGET sdv_make_dataset)
   add_test(NAME kill_and_resume
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/resume/kill_resume.sh $<TARGET_FILE_DIR:sdv_train>
             ${CMAKE_CURRENT_BINARY_DIR}/kill_resume)
-  set_tests_properties(kill_and_resume PROPERTIES TIMEOUT 300 ENVIRONMENT OMP_NUM_THREADS=1)
+  set_tests_properties(kill_and_resume PROPERTIES TIMEOUT 300 COST 40 ENVIRONMENT OMP_NUM_THREADS=1)
 endif()
 
 # Bad-input campaign (Reliability, item 3): every loader fed malformed files in C++ (one process,
@@ -89,6 +89,9 @@ if(SDV_BUILD_EXAMPLES)
   set_tests_properties(bad_input_programs PROPERTIES TIMEOUT 600 ENVIRONMENT OMP_NUM_THREADS=1)
 endif()
 
+# COST on the long tests here and below (seconds, ctest -j1 beside a training run): a clean clone
+# has no ctest cost data, so without it ctest starts them last, one after another at the end of
+# the suite; with it they start first, beside the short tests.
 # The sweep tool (scripts/sdv_sweep, Python 3 standard library): on this machine, with the tool
 # and its runs killed at random moments (same table after rerunning), bad sweep files, refused
 # run directories and a failing run; and on a real single-node Slurm on localhost (installed from
@@ -98,11 +101,11 @@ if(TARGET sdv_train AND TARGET sdv_make_dataset AND EXISTS /usr/bin/python3)
   add_test(NAME sweep_local
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/sweep/local_sweep.sh $<TARGET_FILE_DIR:sdv_train>
             ${CMAKE_CURRENT_BINARY_DIR}/sweep_local)
-  set_tests_properties(sweep_local PROPERTIES TIMEOUT 900 ENVIRONMENT OMP_NUM_THREADS=1)
+  set_tests_properties(sweep_local PROPERTIES TIMEOUT 900 COST 170 ENVIRONMENT OMP_NUM_THREADS=1)
   add_test(NAME sweep_slurm
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/sweep/slurm_sweep.sh $<TARGET_FILE_DIR:sdv_train>
             ${CMAKE_CURRENT_BINARY_DIR}/sweep_slurm)
-  set_tests_properties(sweep_slurm PROPERTIES TIMEOUT 900 SKIP_RETURN_CODE 77 ENVIRONMENT OMP_NUM_THREADS=1)
+  set_tests_properties(sweep_slurm PROPERTIES TIMEOUT 900 COST 430 SKIP_RETURN_CODE 77 ENVIRONMENT OMP_NUM_THREADS=1)
 endif()
 
 # Same seed and thread count: bitwise identical outputs from every program.
@@ -110,7 +113,7 @@ if(TARGET sdv_train AND TARGET sdv_make_dataset AND TARGET sdv_dataset_info)
   add_test(NAME determinism_all_programs
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/determinism.sh $<TARGET_FILE_DIR:sdv_train>
             ${CMAKE_CURRENT_BINARY_DIR}/determinism)
-  set_tests_properties(determinism_all_programs PROPERTIES TIMEOUT 900)
+  set_tests_properties(determinism_all_programs PROPERTIES TIMEOUT 900 COST 270)
 endif()
 # The paper's toy tasks: environments, datasets, and SDV against SDV-n (about a minute).
 sdv_test(sdv_test_toy test_toy.cpp)
