@@ -247,8 +247,10 @@ echo "archive = lost_archive" >> lost.sweep
 lost_run=lost/runs/pendulum-medium-replay/sdv/s0
 "$py" "$tool" local lost.sweep --out lost --only 'pendulum-medium-replay/sdv/s0' > lost1.log 2>&1 &
 pid=$!
-for _ in $(seq 1 1200); do [ -f "$lost_run/seed0/fit.bin" ] && break; sleep 0.05; done
-[ -f "$lost_run/seed0/fit.bin" ] || { kill "$pid"; cat lost1.log; fail "lost machine: no fit.bin after phase 1"; }
+# Stopped once two epochs are logged (of 20): the archive keeps the evaluations so far as well.
+logged() { [ -f "$lost_run/seed0/policy.csv" ] && [ "$(grep -c '' "$lost_run/seed0/policy.csv")" -ge 3 ]; }
+for _ in $(seq 1 2400); do logged && break; sleep 0.05; done
+logged && [ -f "$lost_run/seed0/fit.bin" ] || { kill "$pid"; cat lost1.log; fail "lost machine: no fit.bin and epochs after phase 1"; }
 kill -TERM "$pid"
 rc=0; wait "$pid" || rc=$?
 [ "$rc" -eq 130 ] && [ ! -f "$lost_run/seed0/report.json" ] || { cat lost1.log; fail "lost machine: SIGTERM in phase 2: exit $rc"; }
@@ -257,6 +259,12 @@ rc=0; wait "$pid" || rc=$?
   [ ! -f "lost_archive/runs/pendulum-medium-replay/sdv/s0/seed0/report.json" ] ||
   { cat archive1.log; fail "lost machine: the unfinished run's fit was not archived"; }
 grep -q "archived 0 finished run(s) and 1 phase-1 fit(s)" archive1.log || { cat archive1.log; fail "archive count"; }
+# The unfinished run's evaluations so far: a partial row of the table, apart from the scores.
+"$py" "$tool" collect --out lost_archive > /dev/null
+grep -q "^Unfinished runs (partial" lost_archive/results.md &&
+  grep -Eq "^\| pendulum-medium-replay \| SDV \| – \| 0 \| [0-9]+ of 20 \| -?[0-9.]+ \| -?[0-9.]+ \|$" lost_archive/results.md &&
+  grep -Eq "^\| pendulum-medium-replay \| SDV \| – \| 0 of [0-9] \| – \|" lost_archive/results.md ||
+  { cat lost_archive/results.md; fail "lost machine: the unfinished run's partial row"; }
 rm -rf lost
 "$py" "$tool" local lost.sweep --out lost --only 'pendulum-medium-replay/sdv/s0' > lost2.log 2>&1 || { cat lost2.log; fail "lost machine: rerun"; }
 grep -q "phase-1 fit restored from" "$lost_run/run.log" && grep -q "starts phase 2 from the phase-1 fit" "$lost_run/run.log" ||
