@@ -90,8 +90,8 @@ if(SDV_BUILD_EXAMPLES)
 endif()
 
 # COST on the long tests here and below (seconds, ctest -j1 beside a training run): a clean clone
-# has no ctest cost data, so without it ctest starts them last, one after another at the end of
-# the suite; with it they start first, beside the short tests.
+# has no ctest cost data, so without it ctest starts them last and the suite ends waiting on them
+# (sweep_slurm alone took 703 s on a loaded 2-core machine); with it they start first.
 # The sweep tool (scripts/sdv_sweep, Python 3 standard library): on this machine, with the tool
 # and its runs killed at random moments (same table after rerunning), bad sweep files, refused
 # run directories and a failing run; and on a real single-node Slurm on localhost (installed from

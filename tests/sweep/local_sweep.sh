@@ -130,9 +130,10 @@ children_named() {  # pids of the children of $1 called $2, from /proc (no procp
   done
   return 0
 }
-train_child() {  # the pid of an sdv_train that tool $1 runs, after waiting up to 60 s for one
+train_child() {  # the pid of an sdv_train that tool $1 runs, after waiting up to 300 s for one
+  # (the tool makes the dataset first: on a loaded machine that took over 60 s)
   local c
-  for _ in $(seq 300); do
+  for _ in $(seq 1500); do
     c=$(children_named "$1" sdv_train | head -n 1 || true)
     [ -n "$c" ] && { echo "$c"; return 0; }
     kill -0 "$1" 2>/dev/null || return 0
