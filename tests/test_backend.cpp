@@ -4,6 +4,7 @@
 // bitwise determinism per backend and thread count; the compute settings' errors.
 #include <sdv/core/parallel.hpp>
 #include <sdv/nn/mlp.hpp>
+#include <sdv/nn/transpose.hpp>
 
 #include <gtest/gtest.h>
 
@@ -184,6 +185,64 @@ TEST(Backend, EveryLayerShapeMatchesDoubleReference) {
     }
   }
   set_threads(1);
+}
+
+TEST(Transpose, CopiesEveryElementExactly) {
+  // Whole 8 x 8 tiles, ragged edges on either side or both, single rows and columns, and
+  // sub-blocks of larger matrices (leading dimensions above the block's size).
+  for (auto [rows, cols] : {std::pair<Index, Index>{1, 1}, {8, 8}, {7, 13}, {23, 256}, {256, 333}, {257, 9}, {1, 40}, {40, 1}}) {
+    const Index lds = rows + 3, ldd = cols + 5;
+    Matrix<float> src = Matrix<float>::Random(lds, cols);
+    Matrix<float> dst = Matrix<float>::Constant(ldd, rows, -7.f);
+    nn::transpose(src.data(), lds, rows, cols, dst.data(), ldd);
+    const std::string ctx = to_text(rows) + " x " + to_text(cols);
+    EXPECT_TRUE(dst.topRows(cols) == src.topRows(rows).transpose()) << ctx;
+    EXPECT_TRUE((dst.bottomRows(ldd - cols).array() == -7.f).all()) << ctx << ": wrote past the block";
+    Matrix<double> srcd = src.cast<double>(), dstd(ldd, rows);
+    nn::transpose(srcd.data(), lds, rows, cols, dstd.data(), ldd);
+    EXPECT_TRUE(dstd.topRows(cols) == srcd.topRows(rows).transpose()) << ctx << ", double";
+  }
+}
+
+// On oneDNN's gemm:jit (CPUs without brgemm, e.g. AVX2-only ones) the weight gradient of wide
+// layers goes through a transposed copy of the layer's input; everywhere else it does not. Either
+// way the gradients are the reference's (EveryLayerShapeMatchesDoubleReference), accumulating too.
+TEST(Backend, WeightGradientsOfWideLayersUseATransposedInputOnlyWhereItPays) {
+  nn::Mlp<float> net({23, 256, 256, 256, 18}, Activation::Swish);
+  Rng rng(8);
+  net.init_pytorch_default(rng);
+  for (nn::Backend b : backends()) {
+    net.set_compute({b, nn::Precision::F32, nn::Precision::F32});
+    nn::Mlp<float>::Workspace ws;
+    net.prepare(ws, 256);
+    bool gemm_jit = false;
+#if defined(SDV_WITH_DNNL)
+    if (b == nn::Backend::Dnnl) {
+      nn::dnnl_backend::MatmulKey key;
+      key.m = key.n = key.k = key.lda = key.ldb = key.ldc = 256;
+      gemm_jit = ws.arenas[0].dnnl().implementation(key).rfind("gemm:jit", 0) == 0;
+    }
+#endif
+    const std::string ctx = std::string("backend ") + nn::to_string(b) + (gemm_jit ? " (gemm:jit)" : "");
+    // Only the two 256 -> 256 layers: the first (23 inputs) and last (18 rows) do not repay a copy.
+    EXPECT_EQ(ws.at[0].size(), 0) << ctx;
+    EXPECT_EQ(ws.at[1].size(), gemm_jit ? 256 * 256 : 0) << ctx;
+    EXPECT_EQ(ws.at[2].size(), gemm_jit ? 256 * 256 : 0) << ctx;
+    EXPECT_EQ(ws.at[3].size(), 0) << ctx;
+    nn::Mlp<float>::Workspace infer;
+    net.prepare(infer, 256, nn::Use::Infer);
+    for (const auto& at : infer.at) EXPECT_EQ(at.size(), 0) << ctx << ", forward-only workspace";
+    // Accumulate adds the same product: twice one pass is one pass accumulated onto itself.
+    ws.input = Matrix<float>::Random(23, 256);
+    net.forward_prepared(ws);
+    const Matrix<float> dy = Matrix<float>::Random(18, 256);
+    ws.dz.back() = dy;
+    net.backward_prepared(ws, nn::ParamGrad::Overwrite);
+    const Vector<float> once = net.grads();
+    ws.dz.back() = dy;
+    net.backward_prepared(ws, nn::ParamGrad::Accumulate);
+    EXPECT_LT((net.grads() - 2 * once).cwiseAbs().maxCoeff(), 1e-5 * once.cwiseAbs().maxCoeff()) << ctx;
+  }
 }
 
 TEST(Backend, Bf16MatchesF32WithinBf16Tolerance) {

@@ -18,6 +18,7 @@
 #include <sdv/nn/bf16.hpp>
 #include <sdv/nn/compute.hpp>
 #include <sdv/nn/gemm.hpp>
+#include <sdv/nn/transpose.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -60,6 +61,9 @@ class Mlp {
     std::vector<Bf16Matrix> wb;   // bf16 weights per layer (bf16 only)
     std::vector<Bf16Matrix> ab;   // bf16 input of each layer: ab[0] the input, ab[l] = a[l-1]
     std::vector<Bf16Matrix> dzb;  // bf16 dz per layer (bf16 training only)
+    // Per layer, the layer's input transposed (batch x in), for layers whose weight gradient
+    // dZ A^T runs faster as dZ (A^T) on an explicit copy (empty for the others; see prepare()).
+    std::vector<Matrix<S>> at;
   };
 
   Mlp() = default;
@@ -174,6 +178,7 @@ class Mlp {
     ws.a.resize(L);
     ws.dz.resize(L);
     ws.db_part.resize(L);
+    ws.at.resize(L);
     ws.arenas.assign(static_cast<std::size_t>(T), proto);
     for (std::size_t l = 0; l < L; ++l) {
       const Index out = sizes_[l + 1], in = sizes_[l];
@@ -184,6 +189,8 @@ class Mlp {
       ws.a[l].resize(out, (ws.fused && ws.bf16 && !last) ? 0 : batch);
       ws.dz[l].resize(out, use == Use::Train || last ? batch : 0);
       ws.db_part[l].resize(out, T);
+      const bool at = use == Use::Train && transposes_input(ws.arenas[0], l, batch, T, ws.bf16);
+      ws.at[l].resize(at ? batch : 0, at ? in : 0);
       if (ws.bf16) {
         ws.wb[l].resize(out, in);
         ws.ab[l].resize(in, batch);
@@ -266,6 +273,10 @@ class Mlp {
           const auto [c0, nc] = split_range(ws.batch, T, part);
           activation_backward(l, ws, c0, nc, part, mode != ParamGrad::Skip);
           if (ws.bf16) to_bf16_columns(dz.data(), ws.dzb[l].data(), out, out, c0, nc);
+          if (mode != ParamGrad::Skip && ws.at[l].size() > 0) {
+            const Matrix<S>& a_in = l == 0 ? ws.input : ws.a[l - 1];
+            transpose(a_in.data() + c0 * in, in, in, nc, ws.at[l].data() + c0, ws.batch);
+          }
         }
         if (mode != ParamGrad::Skip && team > 1) barrier();
         for (int part = me; part < T; part += team) {
@@ -277,6 +288,10 @@ class Mlp {
             if (ws.bf16)
               bf16_product(arena, nr, in, ws.batch, false, true, ws.dzb[l].data() + r0, out, ws.ab[l].data(), in,
                            gw + r0, out, mode == ParamGrad::Accumulate);
+            else if (ws.at[l].size() > 0)
+              arena.template gemm<Eigen::ColMajor, Eigen::ColMajor>(
+                  nr, in, ws.batch, dz.data() + r0, out, ws.at[l].data(), ws.batch, gw + r0, out,
+                  mode == ParamGrad::Accumulate);
             else
               arena.template gemm<Eigen::ColMajor, Eigen::RowMajor>(
                   nr, in, ws.batch, dz.data() + r0, out, a_in.data(), in, gw + r0, out,
@@ -356,6 +371,28 @@ class Mlp {
   static int threads_for(Index batch) {
     const int t = available_threads();
     return batch >= 64 * t ? t : std::max<int>(1, std::min<Index>(t, batch / 64));
+  }
+
+  /// Whether layer l's weight gradient dW = dZ A^T goes through an explicit transpose of A.
+  /// oneDNN's gemm:jit (its f32 matmul where brgemm is not available, e.g. on AVX2-only CPUs)
+  /// packs a transposed right operand slowly: on a 2-core Zen 3, 256 x 256 x 256 ran 15-25% slower
+  /// than the same product on a transposed copy, which costs 2-3% of it (8 x 8 AVX tiles). With
+  /// few rows per thread the copy is not repaid (18 x 256 x 256: no gain), hence the size limits.
+  /// The choice depends only on the shapes and the implementation oneDNN picks, never on timing,
+  /// so results stay deterministic. Eigen packs both layouts alike (same bits, no gain): not used.
+  bool transposes_input(GemmArena<S>& arena, Index l, Index batch, int T, bool bf16) const {
+#if defined(SDV_WITH_DNNL)
+    if constexpr (std::is_same_v<S, float>) {
+      const Index out = sizes_[l + 1], in = sizes_[l];
+      const Index rows = split_range(out, T, 0).second;
+      if (!arena.uses_dnnl() || bf16 || rows < 64 || in < 64 || batch < 64) return false;
+      dnnl_backend::MatmulKey key;  // the product the transposed path runs (its primitive is reused)
+      key.m = rows, key.n = in, key.k = batch, key.lda = out, key.ldb = batch, key.ldc = out;
+      return arena.dnnl().implementation(key).rfind("gemm:jit", 0) == 0;
+    }
+#endif
+    (void)arena, (void)l, (void)batch, (void)T, (void)bf16;
+    return false;
   }
 
   /// C (m x n, ldc) = op(A) op(B) on bf16 operands with f32 accumulation (oneDNN only).
