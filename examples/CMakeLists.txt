@@ -1,3 +1,17 @@
+# Build information for --version and report.json (examples/build_info.hpp): regenerated on every
+# build, recompiled only when the commit changes.
+set(SDV_BUILD_INFO_CPP ${CMAKE_CURRENT_BINARY_DIR}/build_info.cpp)
+add_custom_target(sdv_build_info_gen
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DSDV_VERSION=${PROJECT_VERSION}
+          "-DSDV_BUILD_TYPE=${CMAKE_BUILD_TYPE}"
+          -DTEMPLATE=${CMAKE_CURRENT_SOURCE_DIR}/build_info.cpp.in -DOUT=${SDV_BUILD_INFO_CPP}
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/build_info.cmake
+  BYPRODUCTS ${SDV_BUILD_INFO_CPP}
+  VERBATIM)
+add_library(sdv_build_info STATIC ${SDV_BUILD_INFO_CPP})
+add_dependencies(sdv_build_info sdv_build_info_gen)
+target_include_directories(sdv_build_info PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+
 add_executable(sdv_online_sac sdv_online_sac.cpp)
 target_link_libraries(sdv_online_sac PRIVATE sdv_project_options)
 
@@ -37,3 +51,9 @@ if(TARGET sdv_mujoco)
     target_link_libraries(sdv_fit_info PRIVATE sdv_mujoco)
   endif()
 endif()
+
+foreach(t sdv_online_sac sdv_make_dataset sdv_quickstart sdv_train sdv_toy sdv_fit_info)
+  if(TARGET ${t})
+    target_link_libraries(${t} PRIVATE sdv_build_info)
+  endif()
+endforeach()

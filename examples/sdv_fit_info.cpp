@@ -15,6 +15,8 @@
 #include <sdv/io/json.hpp>
 #include <sdv/nn/parameter_file.hpp>
 
+#include "build_info.hpp"
+
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -109,6 +111,7 @@ int main(int argc, char** argv) {
         .option("candidates", "512", "candidate actions per search round of the follower (3 rounds)")
         .option("seed", "0", "seed of T's samples and of the follower's episodes and search")
         .option("json", "", "also write the figures to this JSON file");
+    cli.version(programs::build_info());
     if (!cli.parse(argc, argv)) return 0;
     // Every flag's value is checked before any file is read.
     algo::SdvConfig probe = algo::make_config(1, 1, "");

@@ -11,6 +11,8 @@
 
 #if defined(SDV_WITH_HDF5)
 #include <sdv/data/d4rl_hdf5.hpp>
+
+#include "build_info.hpp"
 #endif
 
 #include <algorithm>
@@ -228,6 +230,7 @@ int main(int argc, char** argv) {
         .option("target-episodes", "10", "with target-band > 0: stochastic episodes that judge each evaluation (every "
                                         "5th while more than 10 below the target)")
         .option("behavior-episodes", "100", "episodes that measure each behaviour policy's score");
+    cli.version(programs::build_info());
     if (!cli.parse(argc, argv)) return 0;
     const int threads = static_cast<int>(cli.integer("threads", 1, 256));
 #if defined(_OPENMP)

@@ -6,6 +6,8 @@
 #include <sdv/nn/parameter_file.hpp>
 #include <sdv/rl/online_trainer.hpp>
 
+#include "build_info.hpp"
+
 #include <chrono>
 #include <cstdio>
 #include <fstream>
@@ -102,6 +104,7 @@ int main(int argc, char** argv) {
         .option("csv", "", "write a CSV log of evaluations and losses to this file")
         .option("save-policy", "", "write the trained actor to this parameter file");
     io::declare_compute_flags(cli);
+    cli.version(programs::build_info());
     if (!cli.parse(argc, argv)) return 0;
     const int threads = static_cast<int>(cli.integer("threads", 1, 256));
 #if defined(_OPENMP)

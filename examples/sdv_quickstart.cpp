@@ -10,6 +10,8 @@
 #include <sdv/io/json.hpp>
 #include <sdv/io/progress.hpp>
 
+#include "build_info.hpp"
+
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -81,6 +83,7 @@ int main(int argc, char** argv) {
           .show_default("v-loss-on-min", preset.value.v_loss_on_min ? "1" : "0")
           .show_default("values-before-update", preset.value.values_before_update ? "1" : "0");
     }
+    cli.version(programs::build_info());
     if (!cli.parse(argc, argv)) return 0;
     const int seeds = static_cast<int>(cli.integer("seeds", 1, 100));
     const int jobs = static_cast<int>(cli.integer("jobs", 1, 64));

@@ -8,6 +8,8 @@
 #include <sdv/envs/toy.hpp>
 #include <sdv/io/cli.hpp>
 
+#include "build_info.hpp"
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -207,6 +209,7 @@ int main(int argc, char** argv) {
           .show_default("lambda", to_text(p.shaping.lambda)).show_default("alpha", to_text(p.alpha))
           .show_default("f", to_text(p.real_fraction));
     }
+    cli.version(programs::build_info());
     if (!cli.parse(argc, argv)) return 0;
     const int threads = static_cast<int>(cli.integer("threads", 1, 256));  // checked with or without OpenMP
 #if defined(_OPENMP)

@@ -16,6 +16,8 @@
 #include <sdv/io/progress.hpp>
 #include <sdv/nn/parameter_file.hpp>
 
+#include "build_info.hpp"
+
 #include <atomic>
 #include <algorithm>
 #include <chrono>
@@ -458,6 +460,7 @@ int train(const io::Cli& cli, Env env, Term term, bool resuming, const std::vect
                                                {"rollout_penalty", Json::array(rep.epoch_rollout_penalty)},
                                                {"rollout_termination_rate", Json::array(rep.epoch_termination_rate)}}, 2);
       std::vector<std::pair<std::string, std::string>> fields = {{"variant", Json::str(algo::to_string(cfg.variant))},
+                                               {"build", Json::str(programs::build_info())},
                                                {"seed", Json::num(static_cast<double>(seed))},
                                                {"final_score", Json::num(rep.final_score)},
                                                {"best_score", Json::num(rep.best_score)},
@@ -609,6 +612,7 @@ int main(int argc, char** argv) {
   return io::run_main("sdv_train", [&] {
     io::Cli cli("sdv_train", "Train SDV (or an ablation variant) on an offline dataset and evaluate it.");
     declare(cli);
+    cli.version(programs::build_info());
     if (io::Cli::asks_for_help(argc, argv)) {
       // Defaults as they resolve for the flags given with --help (by default: pendulum-medium-replay).
       try {

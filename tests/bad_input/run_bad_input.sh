@@ -398,6 +398,9 @@ fi
 for p in sdv_train sdv_make_dataset sdv_online_sac sdv_quickstart sdv_toy sdv_dataset_info sdv_fit_info; do
   accept "--help" "$p" --help
 done
+for p in sdv_train sdv_make_dataset sdv_online_sac sdv_quickstart sdv_toy sdv_fit_info; do
+  accept "--version" "$p" --version
+done
 if [[ $have_hdf5 -eq 1 ]]; then
   accept "loads the good file" $I "$F/good-pendulum.hdf5"
   # A tiny valid training run: the output directory is kept and filled.

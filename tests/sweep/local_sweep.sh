@@ -95,7 +95,7 @@ t = importlib.util.module_from_spec(spec)
 loader.exec_module(t)
 help_text = open(sys.argv[2]).read()
 flags = set(re.findall(r"^  --([a-z0-9-]+) ", help_text, re.M))
-managed = {"env", "dataset", "generate", "preset", "variant", "seeds", "out", "threads", "resume", "help"}
+managed = {"env", "dataset", "generate", "preset", "variant", "seeds", "out", "threads", "resume", "help", "version"}
 ours = set(t.BUDGET_FLAGS) | set(t.OVERRIDE_FLAGS)
 # The matrix-backend flags came to sdv_train on main while this tool was written; a build
 # without them may lack them, every other flag must exist.
@@ -187,6 +187,14 @@ say "interrupted sweep done: $interrupts checkpoints on SIGTERM, $resumes resume
 cmp ref/results.md cut/results.md || fail "results.md differs"
 grep -q "^  - pendulum-medium-replay: fnv1a64:[0-9a-f]\{16\} (SDV s0, " ref/results.md ||
   { cat ref/results.md; fail "results.md does not name the runs' dataset checksum"; }
+# ... and the program that ran them: its --version (the commit that built it) and checksum, which
+# every run's report.json repeats.
+"$bin/sdv_train" --version | grep -Eq "^sdv_train: sdv [0-9.]+, commit [0-9a-f]{7,}" ||
+  fail "sdv_train --version: $("$bin/sdv_train" --version 2>&1)"
+grep -Eq "^- sdv_train program\(s\) that ran them: sdv [0-9.]+, commit [0-9a-f]{7,}.*, sha256 [0-9a-f]{16}$" ref/results.md ||
+  { cat ref/results.md; fail "results.md does not name the sdv_train that ran the runs"; }
+grep -q "\"build\": \"sdv [0-9.]*, commit " ref/runs/pendulum-medium-replay/sdv/s0/seed0/report.json ||
+  fail "report.json does not name its build"
 cmp ref/results.csv cut/results.csv || fail "results.csv differs"
 for f in $(cd ref && find runs -path '*/seed*/policy.bin'); do
   cmp "ref/$f" "cut/$f" || fail "$f differs"

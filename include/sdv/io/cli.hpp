@@ -41,6 +41,13 @@ class Cli {
     return *this;
   }
 
+  /// What --version prints after the program's name (e.g. the build's commit). Without it,
+  /// --version is an unknown flag.
+  Cli& version(std::string text) {
+    version_ = std::move(text);
+    return *this;
+  }
+
   /// True if argv asks for --help (so a program can resolve its defaults before printing it).
   static bool asks_for_help(int argc, char** argv) {
     for (int i = 1; i < argc; ++i)
@@ -56,6 +63,11 @@ class Cli {
       if (a == "--help" || a == "-h") {
         if (!help) continue;
         print_help(std::cout);
+        return false;
+      }
+      if (a == "--version" && !version_.empty()) {
+        if (!help) continue;
+        std::cout << program_ << ": " << version_ << "\n";
         return false;
       }
       if (a.rfind("--", 0) != 0)
@@ -135,6 +147,7 @@ class Cli {
       if (!o.is_flag && !def.empty()) os << " (default: " << def << ")";
       os << "\n";
     }
+    if (!version_.empty()) os << "  --version                   which build this is (sdv version, commit, compiler)\n";
     os << "  --help                      this text\n";
   }
 
@@ -178,7 +191,7 @@ class Cli {
     if (!values_.count(n)) throw Error("option --" + n + " was never declared", program_);
     return n;
   }
-  std::string program_, summary_;
+  std::string program_, summary_, version_;
   std::vector<Opt> opts_;
   std::map<std::string, std::string> values_, shown_;
   std::map<std::string, bool> given_, flags_;
