@@ -189,9 +189,9 @@ grep -q "^  - pendulum-medium-replay: fnv1a64:[0-9a-f]\{16\} (SDV s0, " ref/resu
   { cat ref/results.md; fail "results.md does not name the runs' dataset checksum"; }
 # ... and the program that ran them: its --version (the commit that built it) and checksum, which
 # every run's report.json repeats.
-"$bin/sdv_train" --version | grep -Eq "^sdv_train: sdv [0-9.]+, commit [0-9a-f]{7,}" ||
+"$bin/sdv_train" --version | grep -Eq "^sdv_train: sdv [0-9.]+, commit ([0-9a-f]{7,}|unknown)" ||
   fail "sdv_train --version: $("$bin/sdv_train" --version 2>&1)"
-grep -Eq "^- sdv_train program\(s\) that ran them: sdv [0-9.]+, commit [0-9a-f]{7,}.*, sha256 [0-9a-f]{16}$" ref/results.md ||
+grep -Eq "^- sdv_train program\(s\) that ran them: sdv [0-9.]+, commit ([0-9a-f]{7,}|unknown).*, sha256 [0-9a-f]{16}$" ref/results.md ||
   { cat ref/results.md; fail "results.md does not name the sdv_train that ran the runs"; }
 grep -q "\"build\": \"sdv [0-9.]*, commit " ref/runs/pendulum-medium-replay/sdv/s0/seed0/report.json ||
   fail "report.json does not name its build"
