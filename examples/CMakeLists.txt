@@ -10,6 +10,7 @@ add_custom_target(sdv_build_info_gen
   VERBATIM)
 add_library(sdv_build_info STATIC ${SDV_BUILD_INFO_CPP})
 add_dependencies(sdv_build_info sdv_build_info_gen)
+set_target_properties(sdv_build_info PROPERTIES POSITION_INDEPENDENT_CODE ON)  # the Python module links it too
 target_include_directories(sdv_build_info PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 
 add_executable(sdv_online_sac sdv_online_sac.cpp)

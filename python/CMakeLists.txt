@@ -34,6 +34,12 @@ target_link_libraries(sdv_python PRIVATE sdv_project_options)
 if(TARGET sdv::mujoco)
   target_link_libraries(sdv_python PRIVATE sdv::mujoco)
 endif()
+# sdv.__version__, and sdv.build_info: the programs' --version line (examples/build_info.hpp).
+target_compile_definitions(sdv_python PRIVATE SDV_VERSION="${PROJECT_VERSION}")
+if(TARGET sdv_build_info)
+  target_link_libraries(sdv_python PRIVATE sdv_build_info)
+  target_compile_definitions(sdv_python PRIVATE SDV_HAVE_BUILD_INFO)
+endif()
 message(STATUS "sdv: building the Python module for ${Python_EXECUTABLE} (${Python_VERSION})")
 
 if(SDV_BUILD_TESTS)

@@ -19,6 +19,10 @@
 #include <sdv/data/minari_hdf5.hpp>
 #endif
 
+#if defined(SDV_HAVE_BUILD_INFO)
+#include "build_info.hpp"
+#endif
+
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
@@ -455,6 +459,14 @@ PYBIND11_MODULE(sdv, m) {
       "Datasets come from NumPy arrays, D4RL or Minari HDF5 files, or are generated on a built-in\n"
       "environment; Pipeline trains the models (phase 1) and the policy (phase 2); Policy acts on\n"
       "batches of observations. Arrays are (N, dim), one sample per row, C-contiguous.";
+
+  m.attr("__version__") = SDV_VERSION;
+  // Which source and compiler built this module, as the programs' --version says it.
+#if defined(SDV_HAVE_BUILD_INFO)
+  m.attr("build_info") = programs::build_info();
+#else
+  m.attr("build_info") = "sdv " SDV_VERSION " (built without the programs: commit not recorded)";
+#endif
 
   // Exceptions: sdv's InvalidArgument is a ValueError, its IoError also an OSError.
   static py::exception<Error> error(m, "Error", PyExc_RuntimeError);

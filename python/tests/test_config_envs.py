@@ -5,6 +5,14 @@ import pytest
 import sdv
 
 
+def test_version_and_build_info():
+    import re
+    assert re.fullmatch(r"\d+\.\d+\.\d+", sdv.__version__)
+    # The programs' --version line: the commit the module was built from and the compiler.
+    assert sdv.build_info.startswith("sdv " + sdv.__version__ + ", ")
+    assert re.search(r"commit ([0-9a-f]{7,}|unknown)|commit not recorded", sdv.build_info)
+
+
 def test_presets_and_keywords():
     c = sdv.Config("pendulum-medium-replay")
     assert (c.model_steps, c.model_lr, c.epochs, c.k, c.f, c.lambda_) == (4000, 1e-3, 16, 5, 0.5, 0.5)
