@@ -33,3 +33,8 @@ endif()
 # C++ side of benchmarks/act_timing.py (Python's Policy.act against the same work in C++).
 add_executable(sdv_act_timing act_timing.cpp)
 target_link_libraries(sdv_act_timing PRIVATE sdv_project_options)
+
+# The weight-gradient product in both layouts, timed call by call in alternation (the figures
+# behind Mlp::transposes_input on the machine at hand).
+add_executable(sdv_product_layouts product_layouts.cpp)
+target_link_libraries(sdv_product_layouts PRIVATE sdv_project_options)

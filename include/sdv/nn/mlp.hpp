@@ -375,11 +375,11 @@ class Mlp {
 
   /// Whether layer l's weight gradient dW = dZ A^T goes through an explicit transpose of A.
   /// oneDNN's gemm:jit (its f32 matmul where brgemm is not available, e.g. on AVX2-only CPUs)
-  /// packs a transposed right operand slowly. On a 2-core Zen 3 (calls interleaved one by one,
-  /// rows x inputs x batch): 256 x 256 x 256 and 128 x 128 x 256 ran 1.2x as long as the same
-  /// product on a transposed copy (8 x 8 AVX tiles, 3% of the product), 64 x 256 x 256 1.14x; with
-  /// few rows (18 x 256 x 256) or inputs (64 x 64 x 256: 0.94-0.99x; 200 x 200 x 256: 1.01x) the
-  /// copy is not repaid, hence the size limits.
+  /// packs a transposed right operand slowly. On a 2-core Zen 3, batch 256, calls interleaved one
+  /// by one (benchmarks/product_layouts.cpp): a 256 x 256 layer's dW took 1.2-1.33x as long as on a
+  /// transposed copy (8 x 8 AVX tiles, about 3% of the product), also for one thread's 128 rows of
+  /// it, a 128 x 128 layer's 1.22x; 200 x 200 0.98-1.00x, and with few rows or inputs the copy is
+  /// not repaid (64 x 256: 0.90x, 64 x 64: 0.98x, 18 x 256: 0.92-0.97x), hence the size limits.
   /// The choice depends only on the shapes and the implementation oneDNN picks, never on timing,
   /// so results stay deterministic. Eigen packs both layouts alike (same bits, no gain): not used.
   bool transposes_input(GemmArena<S>& arena, Index l, Index batch, int T, bool bf16) const {
@@ -387,7 +387,7 @@ class Mlp {
     if constexpr (std::is_same_v<S, float>) {
       const Index out = sizes_[l + 1], in = sizes_[l];
       const Index rows = split_range(out, T, 0).second;
-      if (!arena.uses_dnnl() || bf16 || rows < 64 || in < 128 || batch < 64) return false;
+      if (!arena.uses_dnnl() || bf16 || rows < 128 || in < 128 || batch < 64) return false;
       dnnl_backend::MatmulKey key;  // the product the transposed path runs (its primitive is reused)
       key.m = rows, key.n = in, key.k = batch, key.lda = out, key.ldb = batch, key.ldc = out;
       return arena.dnnl().implementation(key).rfind("gemm:jit", 0) == 0;
