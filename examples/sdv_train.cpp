@@ -115,6 +115,14 @@ void declare(io::Cli& cli) {
       .option("eval-episodes", "", "evaluation episodes (10)");
 }
 
+// --preset, or the environment's preset for the kind of data generated (--generate); the toy
+// tasks have one preset each, named after the environment.
+std::string preset_of(const io::Cli& cli, const std::string& env, const std::string& kind) {
+  if (!cli.str("preset").empty()) return cli.str("preset");
+  const auto& presets = algo::task_presets();
+  return presets.count(env + "-" + kind) == 0 && presets.count(env) == 1 ? env : env + "-" + kind;
+}
+
 algo::SdvConfig resolve(const io::Cli& cli, Index obs_dim, Index act_dim, const std::string& preset) {
   algo::SdvConfig c = algo::make_config(obs_dim, act_dim, preset);
   auto set_i = [&](const char* name, auto& field, std::int64_t lo, std::int64_t hi = INT64_MAX) {
@@ -195,7 +203,7 @@ void show_resolved_defaults(io::Cli& cli, int argc, char** argv) {
   cli.parse(argc, argv, false);
   const std::string kind = cli.str("generate");
   envs::with_builtin_environment(cli.str("env"), [&](auto env, auto) {
-    const std::string preset = cli.str("preset").empty() ? env.name() + "-" + kind : cli.str("preset");
+    const std::string preset = preset_of(cli, env.name(), kind);
     const algo::SdvConfig c = resolve(cli, env.obs_dim(), env.act_dim(), preset);
     auto t = [](auto v) { return to_text(v); };
     auto b = [](bool v) { return std::string(v ? "1" : "0"); };
@@ -307,7 +315,7 @@ int train(const io::Cli& cli, Env env, Term term, bool resuming, const std::vect
       throw InvalidArgument("unknown --generate kind '" + kind + "'", "sdv_train",
                             "random, medium, medium-replay, expert or medium-expert", kind);
   }
-  const std::string preset = cli.str("preset").empty() ? env.name() + "-" + kind : cli.str("preset");
+  const std::string preset = preset_of(cli, env.name(), kind);
   algo::SdvConfig base = resolve(cli, env.obs_dim(), env.act_dim(), preset);
   const auto ckpt_every = cli.integer("checkpoint-every", 1);
   const fs::path out = cli.str("out");
@@ -323,10 +331,23 @@ int train(const io::Cli& cli, Env env, Term term, bool resuming, const std::vect
                             "no --models with --variant bc", path);
     Rng unused(0);
     pretrained.emplace(base.models, data::Normalizer<float>(env.obs_dim()), unused);
-    if (io::is_fit_file(path))  // another run's phase-1 fit (fit.bin) holds its models too
-      io::read_fit_file(path, [&](BinaryReader& r) { algo::read_fit_models(r, *pretrained); });
-    else
-      nn::load_parameters(path, *pretrained, "sdv_models");
+    try {
+      if (io::is_fit_file(path))  // another run's phase-1 fit (fit.bin) holds its models too
+        io::read_fit_file(path, [&](BinaryReader& r) { algo::read_fit_models(r, *pretrained); });
+      else
+        nn::load_parameters(path, *pretrained, "sdv_models");
+    } catch (const IoError& e) {
+      // A shape that differs is most often models of another task, or the default --env
+      // (pendulum) left in place: say which shapes this command expected them to have.
+      if (e.problem().rfind("wrong shape of ", 0) != 0) throw;
+      std::string what = e.what();  // "where: problem (expected ..., got ...)"
+      if (!e.where().empty() && what.rfind(e.where() + ": ", 0) == 0) what.erase(0, e.where().size() + 2);
+      throw IoError(what + "; this command expects models for --env " + env.name() + " (" +
+                        std::to_string(env.obs_dim()) + " state and " + std::to_string(env.act_dim()) +
+                        " action dimensions) of the --t-width/--t-depth/--g-width/--g-depth given or preset: "
+                        "are --env and --preset those of the run that made them?",
+                    e.where());
+    }
   }
   data::Dataset ds;
   std::string source;
@@ -621,7 +642,7 @@ int main(int argc, char** argv) {
       }
       cli.print_help(std::cout);
       std::cout << "Defaults shown are those of the preset that runs with the flags given (here: "
-                << (cli.str("preset").empty() ? cli.str("env") + "-" + cli.str("generate") : cli.str("preset"))
+                << preset_of(cli, cli.str("env"), cli.str("generate"))
                 << "); try --preset NAME --help.\n";
       return 0;
     }

@@ -409,6 +409,9 @@ if [[ $have_hdf5 -eq 1 ]]; then
     --epochs 1 --steps-per-epoch 5 --rollout-batch 10 --eval-episodes 1 --batch-size 16 --value-width 8 \
     --t-width 8 --g-width 8 --sac-width 8 --model-buffer 1000
   [[ ! -x "$bin/$T" || -f "$ok_out/seed0/policy.bin" ]] || fail "$T tiny run (control)" "no $ok_out/seed0/policy.bin"
+  # A toy task without --preset runs on its own preset (not "toy-continuous-medium-replay").
+  accept "toy task, default preset" $T --out "$work/runs/ok_toy" --env toy-continuous --model-steps 20 --log-every 10 \
+    --epochs 1 --steps-per-epoch 5 --rollout-batch 10 --eval-episodes 1 --batch-size 16
   # Its models reused (phase 1 skipped), and refused where they do not fit.
   tiny=(--dataset "$F/good-pendulum.hdf5" --model-steps 20 --log-every 10 --epochs 1 --steps-per-epoch 5
     --rollout-batch 10 --eval-episodes 1 --batch-size 16 --value-width 8 --t-width 8 --g-width 8 --sac-width 8
@@ -423,6 +426,9 @@ if [[ $have_hdf5 -eq 1 ]]; then
       --models "$ok_out/seed0/models.bin"
     o=$(fresh); reject "--models of a policy file" "policy.bin" "$o" $T --out "$o" "${tiny[@]}" \
       --models "$ok_out/seed0/policy.bin"
+    # Pendulum's models for another environment: the shapes, and which --env they were checked for.
+    o=$(fresh); reject "--models of another environment" "expects models for --env toy-continuous" "$o" $T --out "$o" \
+      "${tiny[@]}" --env toy-continuous --models "$ok_out/seed0/models.bin"
     # Its phase-1 fit through sdv_fit_info, with the run's widths; refused with the preset's.
     fit_args=(--models "$ok_out/seed0/fit.bin" --dataset "$F/good-pendulum.hdf5" --preset pendulum-medium)
     fi_json="$work/runs/fit_info.json"
