@@ -50,7 +50,10 @@ same "sdv_quickstart curves" "$work/qs1/curves.csv" "$work/qs2/curves.csv"
 same "sdv_quickstart report" "$work/qs1.report" "$work/qs2.report"
 
 if [ -x "$bin/sdv_toy" ]; then
-  for r in 1 2; do "$bin/sdv_toy" --seed 1 > "$work/toy$r.txt" 2>&1 || true; done
+  # A shortened budget: determinism needs the same computation twice, not a converged result.
+  for r in 1 2; do
+    "$bin/sdv_toy" --seed 1 --model-steps 500 --epochs 2 --steps-per-epoch 500 > "$work/toy$r.txt" 2>&1 || true
+  done
   # Wall times such as "(8.0s)" are the only thing allowed to differ.
   sed -E 's/[0-9]+(\.[0-9]+)?s\b/<t>/g' "$work/toy1.txt" > "$work/toy1.f"
   sed -E 's/[0-9]+(\.[0-9]+)?s\b/<t>/g' "$work/toy2.txt" > "$work/toy2.f"
