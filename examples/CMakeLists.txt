@@ -8,7 +8,8 @@ add_custom_target(sdv_build_info_gen
           -P ${CMAKE_CURRENT_SOURCE_DIR}/build_info.cmake
   BYPRODUCTS ${SDV_BUILD_INFO_CPP}
   VERBATIM)
-add_library(sdv_build_info STATIC ${SDV_BUILD_INFO_CPP})
+# With it, what every program calls first: the OpenMP wait policy (examples/wait_policy.hpp).
+add_library(sdv_build_info STATIC ${SDV_BUILD_INFO_CPP} wait_policy.cpp)
 add_dependencies(sdv_build_info sdv_build_info_gen)
 set_target_properties(sdv_build_info PROPERTIES POSITION_INDEPENDENT_CODE ON)  # the Python module links it too
 target_include_directories(sdv_build_info PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
@@ -53,7 +54,7 @@ if(TARGET sdv_mujoco)
   endif()
 endif()
 
-foreach(t sdv_online_sac sdv_make_dataset sdv_quickstart sdv_train sdv_toy sdv_fit_info)
+foreach(t sdv_online_sac sdv_make_dataset sdv_quickstart sdv_train sdv_toy sdv_fit_info sdv_dataset_info)
   if(TARGET ${t})
     target_link_libraries(${t} PRIVATE sdv_build_info)
   endif()

@@ -6,6 +6,8 @@
 #include <sdv/data/minari_hdf5.hpp>
 #include <sdv/data/dataset.hpp>
 
+#include "build_info.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -23,8 +25,9 @@ constexpr const char* kUsage =
     "prints the number of transitions, observation and action dimensions, episodes, terminals,\n"
     "timeouts, episode-return statistics, metadata and whether the data passes sdv's validation\n"
     "(finite values, consistent lengths, actions in [-1, 1]).\n"
-    "  --json   print one JSON object on stdout instead of text\n"
-    "  --help   print this message\n"
+    "  --json      print one JSON object on stdout instead of text\n"
+    "  --version   which build this is (sdv version, commit, compiler)\n"
+    "  --help      print this message\n"
     "Exit code 0: valid; 2: bad arguments, unreadable file or invalid data.\n";
 
 std::string json_string(const std::string& s) {
@@ -139,6 +142,9 @@ int main(int argc, char** argv) {
     const std::string arg = argv[a];
     if (arg == "--help" || arg == "-h") {
       std::cout << kUsage;
+      return 0;
+    } else if (arg == "--version") {
+      std::cout << "sdv_dataset_info: " << sdv::programs::build_info() << "\n";
       return 0;
     } else if (arg == "--json") {
       json = true;

@@ -16,6 +16,7 @@
 #include <sdv/nn/parameter_file.hpp>
 
 #include "build_info.hpp"
+#include "wait_policy.hpp"
 
 #include <cmath>
 #include <cstdio>
@@ -79,6 +80,7 @@ std::string fmt(double x, const char* f = "%.4f") {
 }  // namespace
 
 int main(int argc, char** argv) {
+  sdv::programs::wait_passively_unless_chosen(argv);  // first: it may start the program again
   return io::run_main("sdv_fit_info", [&] {
     io::Cli cli("sdv_fit_info",
                 "Per state dimension, how well a phase-1 fit's transition model T and guidance model g predict a\n"

@@ -13,6 +13,7 @@
 #include <sdv/data/d4rl_hdf5.hpp>
 
 #include "build_info.hpp"
+#include "wait_policy.hpp"
 #endif
 
 #include <algorithm>
@@ -193,6 +194,7 @@ const std::map<std::string, std::function<int(const io::Cli&)>>& environments() 
 }  // namespace
 
 int main(int argc, char** argv) {
+  sdv::programs::wait_passively_unless_chosen(argv);  // first: it may start the program again
   return io::run_main(kProgram, [&] {
     std::string names;
     for (const auto& [name, _] : environments()) names += (names.empty() ? "" : ", ") + name;

@@ -7,6 +7,7 @@
 #include <sdv/rl/online_trainer.hpp>
 
 #include "build_info.hpp"
+#include "wait_policy.hpp"
 
 #include <chrono>
 #include <cstdio>
@@ -86,6 +87,7 @@ int run(Env env, const io::Cli& cli) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  sdv::programs::wait_passively_unless_chosen(argv);  // first: it may start the program again
   return io::run_main("sdv_online_sac", [&] {
     io::Cli cli("sdv_online_sac", "Train SAC online on a built-in environment and log evaluations.");
     cli.option("env", "pendulum", "environment: " + envs::builtin_environment_names())

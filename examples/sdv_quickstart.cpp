@@ -11,6 +11,7 @@
 #include <sdv/io/progress.hpp>
 
 #include "build_info.hpp"
+#include "wait_policy.hpp"
 
 #include <chrono>
 #include <cmath>
@@ -58,6 +59,7 @@ std::string find_plot_script(const char* argv0) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  sdv::programs::wait_passively_unless_chosen(argv);  // first: it may start the program again
   return io::run_main("sdv_quickstart", [&] {
     io::Cli cli("sdv_quickstart",
                 "Pendulum end to end: make a medium-replay dataset, train SDV and SDV-n on it,\n"

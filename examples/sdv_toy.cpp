@@ -9,6 +9,7 @@
 #include <sdv/io/cli.hpp>
 
 #include "build_info.hpp"
+#include "wait_policy.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -177,6 +178,7 @@ int run_task(const io::Cli& cli, const Env& env, const data::Dataset& ds, Neares
 }  // namespace
 
 int main(int argc, char** argv) {
+  sdv::programs::wait_passively_unless_chosen(argv);  // first: it may start the program again
   return io::run_main("sdv_toy", [&] {
     io::Cli cli("sdv_toy",
                 "The SDV paper's one-step toy tasks (appendix B): train SDV and SDV-n on the fixed\n"

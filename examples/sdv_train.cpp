@@ -17,12 +17,14 @@
 #include <sdv/nn/parameter_file.hpp>
 
 #include "build_info.hpp"
+#include "wait_policy.hpp"
 
 #include <atomic>
 #include <algorithm>
 #include <chrono>
 #include <csignal>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <optional>
@@ -482,6 +484,10 @@ int train(const io::Cli& cli, Env env, Term term, bool resuming, const std::vect
                                                {"rollout_termination_rate", Json::array(rep.epoch_termination_rate)}}, 2);
       std::vector<std::pair<std::string, std::string>> fields = {{"variant", Json::str(algo::to_string(cfg.variant))},
                                                {"build", Json::str(programs::build_info())},
+                                               // how OpenMP threads waited (speed only; examples/wait_policy.hpp)
+                                               {"omp_wait_policy", Json::str(std::getenv("OMP_WAIT_POLICY") != nullptr
+                                                                                 ? std::getenv("OMP_WAIT_POLICY")
+                                                                                 : "libgomp default")},
                                                {"seed", Json::num(static_cast<double>(seed))},
                                                {"final_score", Json::num(rep.final_score)},
                                                {"best_score", Json::num(rep.best_score)},
@@ -630,6 +636,7 @@ int train(const io::Cli& cli, Env env, Term term, bool resuming, const std::vect
 }  // namespace
 
 int main(int argc, char** argv) {
+  sdv::programs::wait_passively_unless_chosen(argv);  // first: it may start the program again
   return io::run_main("sdv_train", [&] {
     io::Cli cli("sdv_train", "Train SDV (or an ablation variant) on an offline dataset and evaluate it.");
     declare(cli);

@@ -495,7 +495,10 @@ PYBIND11_MODULE(sdv, m) {
 
   m.def("set_threads", &set_threads, py::arg("n"),
         "Threads for sdv's batched maths in this Python thread (OpenMP). Results are bitwise\n"
-        "reproducible for a given seed and thread count; the programs' runs use 1 thread each.");
+        "reproducible for a given seed and thread count; the programs' runs use 1 thread each.\n"
+        "With 2 or more threads on cores that other work shares, start Python with\n"
+        "OMP_WAIT_POLICY=passive (read when libgomp loads): OpenMP's default spinning can make\n"
+        "each step several times slower there (the README's Threading note).");
   m.def("get_threads", &get_threads, "Threads sdv's batched maths use in this Python thread.");
   m.attr("has_hdf5") =
 #if defined(SDV_WITH_HDF5)

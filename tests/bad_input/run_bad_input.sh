@@ -398,7 +398,7 @@ fi
 for p in sdv_train sdv_make_dataset sdv_online_sac sdv_quickstart sdv_toy sdv_dataset_info sdv_fit_info; do
   accept "--help" "$p" --help
 done
-for p in sdv_train sdv_make_dataset sdv_online_sac sdv_quickstart sdv_toy sdv_fit_info; do
+for p in sdv_train sdv_make_dataset sdv_online_sac sdv_quickstart sdv_toy sdv_fit_info sdv_dataset_info; do
   accept "--version" "$p" --version
 done
 if [[ $have_hdf5 -eq 1 ]]; then
@@ -409,9 +409,23 @@ if [[ $have_hdf5 -eq 1 ]]; then
     --epochs 1 --steps-per-epoch 5 --rollout-batch 10 --eval-episodes 1 --batch-size 16 --value-width 8 \
     --t-width 8 --g-width 8 --sac-width 8 --model-buffer 1000
   [[ ! -x "$bin/$T" || -f "$ok_out/seed0/policy.bin" ]] || fail "$T tiny run (control)" "no $ok_out/seed0/policy.bin"
-  # A toy task without --preset runs on its own preset (not "toy-continuous-medium-replay").
+  # A toy task without --preset runs on its own preset (not "toy-continuous-medium-replay"); and
+  # the OpenMP wait policy (examples/wait_policy.hpp): passive where the user set none, theirs where
+  # they did, as report.json records it.
+  saved_wait=${OMP_WAIT_POLICY-unset} saved_spin=${GOMP_SPINCOUNT-unset}
+  unset OMP_WAIT_POLICY GOMP_SPINCOUNT
   accept "toy task, default preset" $T --out "$work/runs/ok_toy" --env toy-continuous --model-steps 20 --log-every 10 \
     --epochs 1 --steps-per-epoch 5 --rollout-batch 10 --eval-episodes 1 --batch-size 16
+  OMP_WAIT_POLICY=active accept "toy task, the user's wait policy" $T --out "$work/runs/ok_toy_active" \
+    --env toy-continuous --model-steps 20 --epochs 1 --steps-per-epoch 5 --rollout-batch 10 --eval-episodes 1
+  [[ $saved_wait == unset ]] || export OMP_WAIT_POLICY=$saved_wait
+  [[ $saved_spin == unset ]] || export GOMP_SPINCOUNT=$saved_spin
+  if [[ -x "$bin/$T" ]]; then
+    grep -q '"omp_wait_policy": "passive"' "$work/runs/ok_toy/report.json" ||
+      fail "$T wait policy (control)" "no passive wait policy in report.json: $(grep omp_wait "$work/runs/ok_toy/report.json")"
+    grep -q '"omp_wait_policy": "active"' "$work/runs/ok_toy_active/report.json" ||
+      fail "$T wait policy (control)" "the user's OMP_WAIT_POLICY=active not kept: $(grep omp_wait "$work/runs/ok_toy_active/report.json")"
+  fi
   # Its models reused (phase 1 skipped), and refused where they do not fit.
   tiny=(--dataset "$F/good-pendulum.hdf5" --model-steps 20 --log-every 10 --epochs 1 --steps-per-epoch 5
     --rollout-batch 10 --eval-episodes 1 --batch-size 16 --value-width 8 --t-width 8 --g-width 8 --sac-width 8
