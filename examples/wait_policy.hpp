@@ -11,7 +11,8 @@
 namespace sdv::programs {
 /// Called first in main(). libgomp reads OMP_WAIT_POLICY once, when it is loaded (before main),
 /// so where neither OMP_WAIT_POLICY nor GOMP_SPINCOUNT is set this sets OMP_WAIT_POLICY=passive
-/// and starts the same program again with the same arguments (Linux: /proc/self/exe). Where that
-/// cannot be done the program simply runs on with OpenMP's default.
+/// and starts the same program again with the same arguments (Linux: the file /proc/self/exe
+/// names, so the process keeps its name). Where that cannot be done the program simply runs on
+/// with OpenMP's default.
 void wait_passively_unless_chosen(char** argv);
 }
