@@ -580,6 +580,16 @@ int train(const io::Cli& cli, Env env, Term term, bool resuming, const std::vect
       const std::string path = (dir / "policy.csv").string();
       auto log = resumed ? io::CsvLogger::resume(path, cols, static_cast<double>(run.epochs_done()))
                          : io::CsvLogger(path, cols);
+      // Time left in phase 2 from its own rate in this process: phase 1 may have ended before its
+      // budget, so the whole run's cost units would count model steps never taken.
+      const auto policy_t0 = std::chrono::steady_clock::now();
+      const std::int64_t policy_steps_at_start = run.epochs_done() * cfg.steps_per_epoch;
+      const double policy_steps_total = static_cast<double>(cfg.epochs * cfg.steps_per_epoch);
+      auto policy_eta = [&](std::int64_t step) {
+        const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - policy_t0).count();
+        const double ran = static_cast<double>(step - policy_steps_at_start);
+        return ran > 0 ? el / ran * (policy_steps_total - static_cast<double>(step)) : 0.0;
+      };
       run.train_policy([&](const algo::PolicyLogRow& r) {
         log.row({static_cast<double>(r.epoch), static_cast<double>(r.step), r.evaluated ? r.eval.mean : NAN,
                  r.evaluated ? r.eval.stddev : NAN, r.evaluated ? r.eval.normalized_mean : NAN, r.sac.critic_loss,
@@ -590,17 +600,15 @@ int train(const io::Cli& cli, Env env, Term term, bool resuming, const std::vect
                      : static_cast<double>(r.rollout.terminated) / static_cast<double>(cfg.rollout.num_starts),
                  r.evaluated ? r.eval.mean_length : NAN, r.evaluated ? r.eval.terminated_fraction : NAN});
         if (!r.evaluated) return;
-        const double done = static_cast<double>(cfg.model_steps) * (run.uses_values() ? 3.0 : 1.0) +
-                            static_cast<double>(r.step);
         if (cfg.variant == algo::Variant::Bc)
           line("[%7.1fs] seed %llu epoch %5lld/%lld  return %9.2f  score %7.2f  bc loss %8.4f  eta %.0fs\n",
                       elapsed(), static_cast<unsigned long long>(seed), static_cast<long long>(r.epoch),
-                      static_cast<long long>(cfg.epochs), r.eval.mean, r.eval.normalized_mean, r.sac.actor_loss, eta(done));
+                      static_cast<long long>(cfg.epochs), r.eval.mean, r.eval.normalized_mean, r.sac.actor_loss, policy_eta(r.step));
         else
           line("[%7.1fs] seed %llu epoch %5lld/%lld  return %9.2f  score %7.2f  critic %8.4f  penalty %.3f  eta %.0fs\n",
                       elapsed(), static_cast<unsigned long long>(seed), static_cast<long long>(r.epoch),
                       static_cast<long long>(cfg.epochs), r.eval.mean, r.eval.normalized_mean, r.sac.critic_loss,
-                      r.rollout.mean_penalty, eta(done));
+                      r.rollout.mean_penalty, policy_eta(r.step));
       });
     }
     if (run.stopped()) return interrupted();
