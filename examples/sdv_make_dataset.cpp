@@ -11,10 +11,10 @@
 
 #if defined(SDV_WITH_HDF5)
 #include <sdv/data/d4rl_hdf5.hpp>
+#endif
 
 #include "build_info.hpp"
 #include "wait_policy.hpp"
-#endif
 
 #include <algorithm>
 #include <chrono>
