@@ -5,6 +5,7 @@
 #include <sdv/algo/policy.hpp>
 #include <sdv/algo/sdv.hpp>
 #include <sdv/collect/d4rl_collect.hpp>
+#include <sdv/data/checksum.hpp>
 #include <sdv/data/d4rl_hdf5.hpp>
 #include <sdv/data/minari_hdf5.hpp>
 #include <sdv/envs/builtin.hpp>
@@ -358,7 +359,8 @@ int train(const io::Cli& cli, Env env, Term term, bool resuming, const std::vect
 #if defined(SDV_WITH_HDF5)
     ds = data::is_minari_hdf5(source) ? data::load_minari_hdf5(source) : data::load_d4rl_hdf5(source);
 #else
-    throw InvalidArgument("this build has no HDF5 support", "sdv_train", "a build with libhdf5-dev", source);
+    throw InvalidArgument("reading a dataset file needs HDF5, and this build has none (install libhdf5-dev, or "
+                          "run scripts/install_deps.sh, and rebuild)", "--dataset", "a build with HDF5", source);
 #endif
   } else {
     source = "generated " + env.name() + "-" + kind;

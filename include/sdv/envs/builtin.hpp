@@ -41,6 +41,11 @@ decltype(auto) with_builtin_environment(const std::string& name, F&& f) {
     const auto term = env.termination();
     return f(std::move(env), term);
   }
+#else
+  if (name == "halfcheetah" || name == "hopper" || name == "walker2d")
+    throw InvalidArgument("environment '" + name + "' needs MuJoCo 2.2, and this build has none "
+                          "(install libmujoco-dev, or run scripts/install_deps.sh, and rebuild)",
+                          "environment", builtin_environment_names(), name);
 #endif
   throw InvalidArgument("unknown environment '" + name + "'", "environment", builtin_environment_names(), name);
 }
