@@ -35,9 +35,9 @@ export LSAN_OPTIONS=${LSAN_OPTIONS:-suppressions=$PWD/tests/fuzz/lsan.supp:print
 # Excluded: the tests that train for a minute or more (SAC solving Pendulum, the toy tasks'
 # SDV-vs-SDV-n claim, kill-and-resume and determinism, which train every program twice; the
 # sweep tool's tests, which train some 15 tiny runs each and start a Slurm) and the consumer builds
-# (a separate project, built without sanitizers). All of them run unsanitized in
+# and the Eigen-only build (separate projects, built without sanitizers). All of them run unsanitized in
 # scripts/run_tests.sh.
-exclude=${SANITIZE_EXCLUDE:-'^consumer_|SacPendulum|ToyClaim|^determinism_all_programs$|^kill_and_resume$|^sweep_'}
+exclude=${SANITIZE_EXCLUDE:-'^consumer_|^eigen_only_build$|SacPendulum|ToyClaim|^determinism_all_programs$|^kill_and_resume$|^sweep_'}
 echo "sanitize_tests.sh: ctest -E '$exclude'"
 t0=$SECONDS
 ctest --test-dir "$BUILD" --output-on-failure -j"$JOBS" -E "$exclude"

@@ -61,6 +61,13 @@ add_test(NAME consumer_add_subdirectory
           -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer.cmake)
 set_tests_properties(consumer_find_package consumer_add_subdirectory PROPERTIES TIMEOUT 600)
 
+# Eigen alone: the programs built with HDF5, MuJoCo, oneDNN and Python switched off, linking none of
+# them, the quickstart run end to end, and what needs a missing dependency refused with exit code 2.
+add_test(NAME eigen_only_build
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/eigen_only/run.sh ${PROJECT_SOURCE_DIR}
+          ${CMAKE_CURRENT_BINARY_DIR}/eigen_only "${CMAKE_CXX_COMPILER_LAUNCHER}")
+set_tests_properties(eigen_only_build PROPERTIES TIMEOUT 900 COST 300)
+
 # Kill-and-resume: SIGKILL at random points, --resume, bitwise identical policy and scores.
 if(TARGET sdv_train AND TARGET sdv_make_dataset)
   add_test(NAME kill_and_resume

@@ -8,7 +8,7 @@
 
 #include <sdv/algo/policy.hpp>
 #include <sdv/algo/sdv.hpp>
-#include <sdv/data/collect.hpp>
+#include <sdv/collect/d4rl_collect.hpp>
 #include <sdv/data/dataset.hpp>
 #include <sdv/io/checkpoint.hpp>
 #include <sdv/nn/parameter_file.hpp>
