@@ -108,6 +108,12 @@ py::dict metadata_dict(const data::DatasetMetadata& m) {
 data::Dataset load_any(const std::string& path) {
   return data::is_minari_hdf5(path) ? data::load_minari_hdf5(path) : data::load_d4rl_hdf5(path);
 }
+#else
+[[noreturn]] void no_hdf5(const std::string& what, const std::string& path) {
+  throw InvalidArgument("needs HDF5, and this sdv module was built without it (install libhdf5-dev, "
+                        "or run scripts/install_deps.sh, and rebuild; sdv.has_hdf5 tells)",
+                        what, "a build with HDF5", path);
+}
 #endif
 
 // ---------------------------------------------------------------------------------------------
@@ -580,6 +586,9 @@ The array properties are read-only views (no copy).)doc")
              data::save_d4rl_hdf5(path, d);
            }, py::arg("path"),
            "Writes the dataset as a D4RL-layout HDF5 file (float32 arrays, atomically).")
+#else
+      .def("save_d4rl", [](const data::Dataset&, const std::string& path) { no_hdf5("Dataset.save_d4rl", path); },
+           py::arg("path"), "Needs a build with HDF5 (sdv.has_hdf5 is False here): raises sdv.InvalidArgument.")
 #endif
       ;
 
@@ -601,6 +610,11 @@ The array properties are read-only views (no copy).)doc")
           py::gil_scoped_release nogil;
           return load_any(path);
         }, py::arg("path"), "Reads a Minari dataset or a D4RL file, whichever `path` is.");
+#else
+  // Defined all the same, so that a call says what is missing rather than raising AttributeError.
+  for (const char* name : {"load_d4rl", "load_minari", "load_dataset"})
+    m.def(name, [name](const std::string& path) -> data::Dataset { no_hdf5(std::string("sdv.") + name, path); },
+          py::arg("path"), "Needs a build with HDF5 (sdv.has_hdf5 is False here): raises sdv.InvalidArgument.");
 #endif
   m.def("make_dataset", [](const std::string& env, const std::string& kind, std::uint64_t seed,
                            std::optional<Index> n_steps, py::object progress) {

@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # The library with Eigen alone: configures sdv with every optional dependency switched off (HDF5,
-# MuJoCo, oneDNN, the Python module; no tests or benchmarks), builds the programs, checks that none
-# of them links an optional library, compiles each header on its own and the README's example,
-# runs the main job (the Pendulum quickstart, end to end, on a small budget) and sdv_train, and
-# checks that what needs a missing dependency fails with a clear message and exit code 2.
+# MuJoCo, oneDNN; no tests or benchmarks), builds the programs (and the Python module where pybind11
+# is there), checks that none of them links an optional library, compiles each header on its own
+# and the README's example, runs the main job (the Pendulum quickstart, end to end, on a small
+# budget) and sdv_train, and checks that what needs a missing dependency fails with a clear message
+# (exit code 2 from the programs, sdv.InvalidArgument from Python).
 #
 #   bash tests/eigen_only/run.sh SOURCE_DIR WORK_DIR [CCACHE]
 set -euo pipefail
@@ -16,12 +17,17 @@ mkdir -p "$work"
 fail() { echo "eigen_only: FAIL: $*" >&2; exit 1; }
 
 cmake -S "$src" -B "$work/build" -DCMAKE_BUILD_TYPE=Release -DSDV_WITH_HDF5=OFF -DSDV_WITH_MUJOCO=OFF \
-  -DSDV_WITH_DNNL=OFF -DSDV_PYTHON=OFF -DSDV_BUILD_TESTS=OFF -DSDV_BUILD_BENCHMARKS=OFF \
+  -DSDV_WITH_DNNL=OFF -DSDV_BUILD_TESTS=OFF -DSDV_BUILD_BENCHMARKS=OFF \
   "${launcher[@]}" > "$work/configure.log" 2>&1 || { cat "$work/configure.log"; fail "configure"; }
+# The Python module too where pybind11 and NumPy are there (python/CMakeLists.txt detects them).
+targets=(sdv_quickstart sdv_train sdv_make_dataset sdv_toy)
+python_module=0
+build_targets=$(cmake --build "$work/build" --target help)  # (not piped into grep -q: SIGPIPE under pipefail)
+if grep -q '\bsdv_python\b' <<< "$build_targets"; then targets+=(sdv_python); python_module=1; fi
 t0=$SECONDS
-cmake --build "$work/build" -j"${JOBS:-2}" --target sdv_quickstart sdv_train sdv_make_dataset sdv_toy \
+cmake --build "$work/build" -j"${JOBS:-2}" --target "${targets[@]}" \
   > "$work/build.log" 2>&1 || { tail -50 "$work/build.log"; fail "build"; }
-echo "eigen_only: built in $((SECONDS - t0))s"
+echo "eigen_only: built ${targets[*]} in $((SECONDS - t0))s"
 bin=$work/build/examples
 
 # No optional library linked, and the programs say so.
@@ -31,6 +37,11 @@ for p in sdv_quickstart sdv_train sdv_make_dataset sdv_toy; do
     fail "$p links an optional library:"$'\n'"$libs"
   fi
 done
+if [[ $python_module == 1 ]]; then
+  for so in "$work"/build/python/sdv*.so; do
+    ! ldd "$so" | grep -Eiq 'hdf5|mujoco|dnnl' || fail "$so links an optional library"
+  done
+fi
 "$bin/sdv_train" --version
 "$bin/sdv_train" --help > "$work/help.txt"
 grep -q "this build: backend eigen (built without oneDNN)" "$work/help.txt" || fail "--help should list the eigen backend only: $(grep -- '--backend' "$work/help.txt")"
@@ -62,6 +73,27 @@ expect_refusal() {  # expect_refusal PATTERN COMMAND...
 expect_refusal 'backend.*dnnl.*(not|without)' "$bin/sdv_train" --backend dnnl --out "$work/r_dnnl"
 expect_refusal 'hopper.*mujoco|mujoco.*hopper' "$bin/sdv_train" --env hopper --out "$work/r_hopper"
 expect_refusal 'hdf5' "$bin/sdv_train" --dataset "$work/none.hdf5" --out "$work/r_hdf5"
+
+# The Python module without HDF5: the readers and the writer are there and say what is missing.
+if [[ $python_module == 1 ]]; then
+  PYTHONPATH=$work/build/python /usr/bin/python3 - <<'PY' || fail "the Python module of the Eigen-only build"
+import sdv
+assert sdv.has_hdf5 is False, sdv.has_hdf5
+for call in (lambda: sdv.load_d4rl("x.hdf5"), lambda: sdv.load_minari("x"), lambda: sdv.load_dataset("x"),
+             lambda: sdv.make_dataset("pendulum", "random", seed=0, n_steps=200).save_d4rl("y.hdf5")):
+    try:
+        call()
+        raise SystemExit("no error without HDF5")
+    except sdv.InvalidArgument as e:
+        assert "needs HDF5" in str(e), str(e)
+try:
+    sdv.make_dataset("hopper", "random", seed=0)
+    raise SystemExit("hopper without MuJoCo: no error")
+except sdv.InvalidArgument as e:
+    assert "needs MuJoCo" in str(e), str(e)
+print("eigen_only: the Python module says what a build without HDF5 and MuJoCo lacks")
+PY
+fi
 
 # The main job, end to end: dataset, SDV and SDV-n, evaluation, normalised scores.
 OMP_NUM_THREADS=1 "$bin/sdv_quickstart" --seeds 1 --jobs 1 --model-steps 300 --epochs 1 \
