@@ -61,8 +61,9 @@ add_test(NAME consumer_add_subdirectory
           -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer.cmake)
 set_tests_properties(consumer_find_package consumer_add_subdirectory PROPERTIES TIMEOUT 600)
 
-# Eigen alone: the programs built with HDF5, MuJoCo, oneDNN and Python switched off, linking none of
-# them, the quickstart run end to end, and what needs a missing dependency refused with exit code 2.
+# Eigen alone: the programs (and the Python module) built with HDF5, MuJoCo and oneDNN switched off,
+# linking none of them; each header compiled on its own; the quickstart run end to end; and what
+# needs a missing dependency refused by name (exit code 2, sdv.InvalidArgument).
 add_test(NAME eigen_only_build
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/eigen_only/run.sh ${PROJECT_SOURCE_DIR}
           ${CMAKE_CURRENT_BINARY_DIR}/eigen_only "${CMAKE_CXX_COMPILER_LAUNCHER}")

@@ -1,9 +1,9 @@
 #pragma once
 // The whole library in one include, layer by layer (core -> nn -> models, value -> rl -> data,
 // envs -> algo). Everything here needs Eigen alone; the optional parts come with it where their
-// target is linked, which defines the macro: sdv::hdf5 (SDV_WITH_HDF5: D4RL and Minari files),
-// sdv::mujoco (SDV_WITH_MUJOCO: HalfCheetah, Hopper, Walker2d), sdv::dnnl (SDV_WITH_DNNL: the
-// oneDNN matrix backend, used through nn/compute.hpp's Backend).
+// macro is defined: SDV_WITH_MUJOCO (by linking sdv::mujoco: HalfCheetah, Hopper, Walker2d),
+// SDV_WITH_DNNL (by linking sdv::dnnl: the oneDNN matrix backend, used through nn/compute.hpp's
+// Backend), SDV_WITH_HDF5 (defined by a target that links HDF5 itself: D4RL and Minari files).
 // tests/eigen_only and tests/consumer compile it without any of them.
 
 // core

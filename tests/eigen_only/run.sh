@@ -29,6 +29,9 @@ cmake --build "$work/build" -j"${JOBS:-2}" --target "${targets[@]}" \
   > "$work/build.log" 2>&1 || { tail -50 "$work/build.log"; fail "build"; }
 echo "eigen_only: built ${targets[*]} in $((SECONDS - t0))s"
 bin=$work/build/examples
+# The compiler the build uses, for the header checks below.
+cxx=$(sed -n 's/^CMAKE_CXX_COMPILER:[A-Z]*=//p' "$work/build/CMakeCache.txt")
+eigen_inc=${EIGEN3_INCLUDE_DIR:-/usr/include/eigen3}
 
 # No optional library linked, and the programs say so.
 for p in sdv_quickstart sdv_train sdv_make_dataset sdv_toy; do
@@ -49,14 +52,14 @@ grep -q "this build: backend eigen (built without oneDNN)" "$work/help.txt" || f
 # Every header that needs Eigen alone compiles on its own (includes what it uses), the umbrella
 # sdv/sdv.hpp among them.
 hdr_fail=$(cd "$src/include" && find sdv -name '*.hpp' | grep -v -e '/dnnl_matmul\.hpp$' -e '/mujoco' -e 'hdf5\.hpp$' | sort |
-  xargs -P"${JOBS:-2}" -I{} sh -c 'echo "#include <{}>" | ${CXX:-c++} -std=c++20 -fsyntax-only -x c++ -I . -I /usr/include/eigen3 - >/dev/null 2>&1 || echo {}')
+  CXX=$cxx EIGEN_INC=$eigen_inc xargs -P"${JOBS:-2}" -I{} sh -c 'echo "#include <{}>" | "$CXX" -std=c++20 -fsyntax-only -x c++ -I . -I "$EIGEN_INC" - >/dev/null 2>&1 || echo {}')
 [[ -z "$hdr_fail" ]] || fail "headers that do not compile on their own: $hdr_fail"
 echo "eigen_only: headers compile on their own"
 
 # The README's example program ("Use it from your code") compiles against the umbrella header.
 awk '/^## Use it from your code/{f=1} f&&/^```cpp/{p=1;next} p&&/^```/{exit} p' "$src/README.md" > "$work/readme_example.cpp"
 grep -q 'int main' "$work/readme_example.cpp" || fail "no C++ example found under '## Use it from your code' in README.md"
-${CXX:-c++} -std=c++20 -fsyntax-only -I "$src/include" -I /usr/include/eigen3 "$work/readme_example.cpp" ||
+"$cxx" -std=c++20 -fsyntax-only -I "$src/include" -I "$eigen_inc" "$work/readme_example.cpp" ||
   fail "the README's example does not compile"
 echo "eigen_only: the README's example compiles"
 
