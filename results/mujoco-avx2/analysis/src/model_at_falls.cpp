@@ -1,0 +1,138 @@
+// scratch: does the transition model T see the falls the final policy meets in the real hopper?
+// Runs the policy (deterministic, as the evaluations) for EPISODES real episodes and scores T on
+// the real transitions it met, by group: the falling transition itself (the real episode
+// terminates there), the 10 steps before it, the policy's other steps, and the dataset's own
+// terminal and non-terminal transitions. Per group: how often the rollouts' termination function
+// fires on T's prediction (its mean, and the mean over 32 of its samples, as k = 1 rollouts draw
+// them), T's RMS error on s' in normalised units, and the penalty lambda * |T - g| the shaping
+// gives (T's sample, L2, the preset's lambda).
+//   model_at_falls MODELS POLICY DATASET EPISODES SEED
+#include <sdv/algo/policy.hpp>
+#include <sdv/algo/sdv.hpp>
+#include <sdv/data/d4rl_hdf5.hpp>
+#include <sdv/envs/mujoco.hpp>
+#include <sdv/nn/parameter_file.hpp>
+
+#include <cstdio>
+#include <map>
+
+using namespace sdv;
+
+namespace {
+constexpr Index O = 11, A = 3, kSamples = 32;
+
+struct Group {
+  Matrix<float> s, a, s1;  // raw, one column per transition
+  std::vector<float> cols;
+  void add(const Eigen::VectorXd& obs, const Eigen::VectorXd& act, const Eigen::VectorXd& next) {
+    cols.insert(cols.end(), obs.data(), obs.data() + O);
+    cols.insert(cols.end(), act.data(), act.data() + A);
+    cols.insert(cols.end(), next.data(), next.data() + O);
+  }
+  Index size() const { return static_cast<Index>(cols.size()) / (2 * O + A); }
+};
+
+void score(const char* name, const Group& g, const algo::SdvModels<float>& m, const algo::ShapingConfig& shaping,
+           Rng& rng) {
+  const Index n = g.size();
+  if (n == 0) { std::printf("%-34s      0 transitions\n", name); return; }
+  Matrix<float> in(O + A, n), s1n(O, n), s1(O, n);
+  for (Index j = 0; j < n; ++j) {
+    const float* c = g.cols.data() + j * (2 * O + A);
+    for (Index i = 0; i < O + A; ++i) in(i, j) = c[i];
+    for (Index i = 0; i < O; ++i) s1(i, j) = c[O + A + i];
+  }
+  s1n = s1;
+  m.state_norm.normalize(s1n);
+  m.state_norm.normalize(in.topRows(O));
+  typename models::GaussianMlp<float>::Workspace tw, gw;
+  m.transition.forward(tw, in);
+  m.guidance.forward(gw, in.topRows(O));
+  envs::HopperTermination term;
+  Matrix<float> pred = tw.mean.topRows(O), dummy_a(A, n);
+  m.state_norm.denormalize(pred);
+  Vector<float> done(n);
+  term(s1, dummy_a, pred, done);
+  const double mean_done = done.cast<double>().mean();
+  const double rms = std::sqrt((tw.mean.topRows(O) - s1n).array().square().cast<double>().mean());
+  // Samples as the rollouts draw them.
+  Matrix<float> sample(O + 1, n);
+  double sample_done = 0, penalty = 0;
+  for (Index k = 0; k < kSamples; ++k) {
+    m.transition.sample(tw, rng, sample);
+    Matrix<float> raw = sample.topRows(O);
+    for (Index j = 0; j < n; ++j) {
+      float r = sample(O, j);
+      penalty += algo::shape_reward<float>(shaping, sample.col(j).head(O), gw.mean.col(j), r);
+    }
+    m.state_norm.denormalize(raw);
+    term(s1, dummy_a, raw, done);
+    sample_done += done.cast<double>().sum();
+  }
+  std::printf("%-34s %6lld transitions  T's mean terminates %5.1f%%  T's samples %5.1f%%  RMS error %.3f  penalty %.2f\n",
+              name, static_cast<long long>(n), 100 * mean_done, 100 * sample_done / (kSamples * n), rms,
+              penalty / (kSamples * n));
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc != 6) {
+    std::fprintf(stderr, "usage: model_at_falls MODELS POLICY DATASET EPISODES SEED\n");
+    return 2;
+  }
+  try {
+    algo::SdvConfig cfg = algo::make_config(O, A, "hopper-medium");
+    Rng init(0);
+    algo::SdvModels<float> m(cfg.models, data::Normalizer<float>(O), init);
+    nn::load_parameters(argv[1], m, "sdv_models");
+    require(!m.cfg.predict_delta, "this scratch analysis reads T as predicting s' itself", "model_at_falls",
+            "predict_delta false", "true");
+    const algo::Policy policy = algo::load_policy(argv[2]);
+    const data::Dataset d = data::load_d4rl_hdf5(argv[3]);
+    const int episodes = std::atoi(argv[4]);
+    Rng rng(std::strtoull(argv[5], nullptr, 10));
+
+    Group fall, before, rest, d_term, d_rest;
+    envs::Hopper env;
+    rl::TanhGaussianActor<float>::Workspace aws;
+    int falls = 0;
+    long steps = 0;
+    for (int e = 0; e < episodes; ++e) {
+      std::vector<Eigen::VectorXd> S, Aa, S1;
+      Eigen::VectorXd obs, next;
+      env.reset(rng, obs);
+      bool fell = false;
+      for (int t = 0; t < env.max_episode_steps(); ++t) {
+        policy.act(aws, obs, nullptr);
+        const Eigen::VectorXd act = aws.action.col(0).cast<double>();
+        const auto r = env.step(act, next);
+        S.push_back(obs), Aa.push_back(act), S1.push_back(next);
+        obs = next;
+        if (r.terminated) { fell = true; break; }
+        if (r.truncated) break;
+      }
+      const Index len = static_cast<Index>(S.size());
+      steps += len;
+      falls += fell;
+      for (Index t = 0; t < len; ++t) {
+        if (fell && t == len - 1) fall.add(S[t], Aa[t], S1[t]);
+        else if (fell && t >= len - 11) before.add(S[t], Aa[t], S1[t]);
+        else if (t % 10 == 0) rest.add(S[t], Aa[t], S1[t]);  // every 10th: enough, and less correlated
+      }
+    }
+    for (Index j = 0; j < d.size(); ++j) {
+      if (d.terminals[j]) d_term.add(d.observations.col(j), d.actions.col(j), d.next_observations.col(j));
+      else if (j % 50 == 0) d_rest.add(d.observations.col(j), d.actions.col(j), d.next_observations.col(j));
+    }
+    std::printf("policy %s: %d episodes, %d fell (%.1f%%), %ld steps, %.3f%% of steps fall\n", argv[2], episodes, falls,
+                100.0 * falls / episodes, steps, 100.0 * falls / steps);
+    score("policy: the falling transition", fall, m, cfg.shaping, rng);
+    score("policy: the 10 steps before it", before, m, cfg.shaping, rng);
+    score("policy: other steps (every 10th)", rest, m, cfg.shaping, rng);
+    score("dataset: terminal transitions", d_term, m, cfg.shaping, rng);
+    score("dataset: others (every 50th)", d_rest, m, cfg.shaping, rng);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "model_at_falls: %s\n", e.what());
+    return 2;
+  }
+}
