@@ -1,0 +1,123 @@
+// scratch: what SAC's critics think of the states from which the final policy falls. Loads a
+// finished hopper-medium SDV run's last checkpoint (the sweep's settings), runs its policy
+// (deterministic, as the evaluations) for EPISODES real episodes and compares, by group of steps,
+// the critics' min(Q1, Q2)(s, pi(s)) with the discounted return the real hopper paid from there
+// (scaled rewards as SAC sees them, gamma 0.99, no penalty, no entropy term), and gives the
+// shaping's penalty lambda |T - g| on those steps (T's sample, as the rollouts draw it).
+//   critic_at_falls DATASET RUN_SEED_DIR SEED EPISODES EVAL_SEED
+// (RUN_SEED_DIR: e.g. /work/runs/mujoco-avx2/runs/hopper-medium/sdv/s2/seed2, with checkpoint.bin
+// and policy.bin; SEED the run's seed.)
+#include <sdv/algo/policy.hpp>
+#include <sdv/algo/sdv.hpp>
+#include <sdv/data/d4rl_hdf5.hpp>
+#include <sdv/envs/mujoco.hpp>
+#include <sdv/io/checkpoint.hpp>
+
+#include <cstdio>
+
+using namespace sdv;
+
+namespace {
+constexpr Index O = 11, A = 3;
+constexpr double kGamma = 0.99;
+
+struct Stat {
+  double q = 0, g = 0, pen = 0;
+  long n = 0;
+  void add(double q_, double g_, double p_) { q += q_, g += g_, pen += p_, ++n; }
+  void print(const char* name) const {
+    if (!n) { std::printf("%-44s     0 steps\n", name); return; }
+    std::printf("%-44s %6ld steps  critic Q %7.2f  real return %7.2f  Q - return %+7.2f  penalty %.2f\n", name, n,
+                q / n, g / n, (q - g) / n, pen / n);
+  }
+};
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc != 6) {
+    std::fprintf(stderr, "usage: critic_at_falls DATASET RUN_SEED_DIR SEED EPISODES EVAL_SEED\n");
+    return 2;
+  }
+  try {
+    const std::string dir = argv[2];
+    algo::SdvConfig cfg = algo::make_config(O, A, "hopper-medium");
+    // The sweep's settings (results/mujoco-avx2/mujoco-avx2.sweep), which the checkpoint's sizes
+    // must match.
+    cfg.seed = std::strtoull(argv[3], nullptr, 10);
+    cfg.model_steps = 500000, cfg.epochs = 1000, cfg.holdout_fraction = 0.01;
+    cfg.phase1_stop.value_tol = 0.01, cfg.phase1_stop.value_window = 10000, cfg.phase1_stop.model_patience = 20;
+    const data::Dataset ds = data::load_d4rl_hdf5(argv[1]);
+    algo::SdvPipeline<envs::Hopper, envs::HopperTermination> run(cfg, ds, envs::Hopper{}, envs::HopperTermination{});
+    const std::string used = io::load_checkpoint_or_previous(dir + "/checkpoint.bin", run);
+    std::printf("%s: model step %lld, epoch %lld\n", used.c_str(), static_cast<long long>(run.model_steps_done()),
+                static_cast<long long>(run.epochs_done()));
+    const algo::Policy policy = algo::load_policy(dir + "/policy.bin");
+    const auto* norm = run.policy_normalizer();
+    const auto& models = run.models();
+    const auto& sac = run.sac();
+    const int episodes = std::atoi(argv[4]);
+    Rng rng(std::strtoull(argv[5], nullptr, 10));
+
+    Stat last10, before50_100, fell_early, full_early, all;
+    envs::Hopper env;
+    rl::TanhGaussianActor<float>::Workspace aws;
+    nn::Mlp<float>::Workspace qw[2];
+    typename models::GaussianMlp<float>::Workspace tw, gw;
+    int falls = 0;
+    for (int e = 0; e < episodes; ++e) {
+      std::vector<Eigen::VectorXd> S, Ac;
+      std::vector<double> R;
+      Eigen::VectorXd obs, next;
+      env.reset(rng, obs);
+      bool fell = false;
+      for (int t = 0; t < env.max_episode_steps(); ++t) {
+        policy.act(aws, obs, nullptr);
+        const Eigen::VectorXd act = aws.action.col(0).cast<double>();
+        const auto r = env.step(act, next);
+        S.push_back(obs), Ac.push_back(act), R.push_back(run.reward_scale().apply(r.reward));
+        obs = next;
+        if (r.terminated) { fell = true; break; }
+        if (r.truncated) break;
+      }
+      falls += fell;
+      const Index n = static_cast<Index>(S.size());
+      std::vector<double> G(n);
+      double acc = 0;  // truncated episodes: the return is cut at the time limit
+      for (Index t = n - 1; t >= 0; --t) G[t] = acc = R[t] + kGamma * acc;
+      Matrix<float> qin(O + A, n), tin(O + A, n);
+      for (Index t = 0; t < n; ++t) {
+        qin.col(t).head(O) = S[t].cast<float>();
+        qin.col(t).tail(A) = Ac[t].cast<float>();
+      }
+      tin = qin;
+      if (norm) norm->normalize(qin.topRows(O));
+      models.state_norm.normalize(tin.topRows(O));
+      const Matrix<float> q1 = sac.critic(0).forward(qw[0], qin), q2 = sac.critic(1).forward(qw[1], qin);
+      models.transition.forward(tw, tin);
+      models.guidance.forward(gw, tin.topRows(O));
+      Matrix<float> sample(O + 1, n);
+      models.transition.sample(tw, rng, sample);
+      for (Index t = 0; t < n; ++t) {
+        float r = sample(O, t);
+        const double pen = algo::shape_reward<float>(cfg.shaping, sample.col(t).head(O), gw.mean.col(t), r);
+        const double q = std::min(q1(0, t), q2(0, t));
+        const bool cut = !fell && t >= n - 300;  // too near the time limit for the return to mean much
+        if (!cut) all.add(q, G[t], pen);
+        if (fell && t >= n - 10) last10.add(q, G[t], pen);
+        else if (fell && t >= n - 100 && t < n - 50) before50_100.add(q, G[t], pen);
+        else if (fell && t < n - 100) fell_early.add(q, G[t], pen);
+        else if (!fell && !cut) full_early.add(q, G[t], pen);
+      }
+    }
+    std::printf("%d episodes, %d fell (%.0f%%); reward scale %.4f x + %.4f; alpha %.4f\n", episodes, falls,
+                100.0 * falls / episodes, run.reward_scale().scale, run.reward_scale().shift, sac.alpha());
+    last10.print("falling episodes: the last 10 steps");
+    before50_100.print("falling episodes: 100 to 50 steps before");
+    fell_early.print("falling episodes: earlier steps");
+    full_early.print("full-length episodes: steps before 700");
+    all.print("all (full-length ones before step 700)");
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "critic_at_falls: %s\n", e.what());
+    return 2;
+  }
+}
