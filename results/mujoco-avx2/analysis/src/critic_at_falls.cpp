@@ -1,12 +1,13 @@
 // scratch: what SAC's critics think of the states from which the final policy falls. Loads a
-// finished hopper-medium SDV run's last checkpoint (the sweep's settings), runs its policy
+// finished hopper or walker2d SDV run's last checkpoint (the sweeps' settings), runs its policy
 // (deterministic, as the evaluations) for EPISODES real episodes and compares, by group of steps,
 // the critics' min(Q1, Q2)(s, pi(s)) with the discounted return the real hopper paid from there
 // (scaled rewards as SAC sees them, gamma 0.99, no penalty, no entropy term), and gives the
 // shaping's penalty lambda |T - g| on those steps (T's sample, as the rollouts draw it).
-//   critic_at_falls DATASET RUN_SEED_DIR SEED EPISODES EVAL_SEED
-// (RUN_SEED_DIR: e.g. /work/runs/mujoco-avx2/runs/hopper-medium/sdv/s2/seed2, with checkpoint.bin
-// and policy.bin; SEED the run's seed.)
+//   critic_at_falls ENV PRESET DATASET RUN_SEED_DIR SEED EPISODES EVAL_SEED
+// (ENV hopper or walker2d; PRESET the run's, e.g. hopper-medium; RUN_SEED_DIR e.g.
+// /work/runs/mujoco-avx2/runs/hopper-medium/sdv/s2/seed2, with checkpoint.bin and policy.bin;
+// SEED the run's seed.)
 #include <sdv/algo/policy.hpp>
 #include <sdv/algo/sdv.hpp>
 #include <sdv/data/d4rl_hdf5.hpp>
@@ -18,7 +19,6 @@
 using namespace sdv;
 
 namespace {
-constexpr Index O = 11, A = 3;
 constexpr double kGamma = 0.99;
 
 struct Stat {
@@ -33,21 +33,20 @@ struct Stat {
 };
 }  // namespace
 
-int main(int argc, char** argv) {
-  if (argc != 6) {
-    std::fprintf(stderr, "usage: critic_at_falls DATASET RUN_SEED_DIR SEED EPISODES EVAL_SEED\n");
-    return 2;
-  }
-  try {
-    const std::string dir = argv[2];
-    algo::SdvConfig cfg = algo::make_config(O, A, "hopper-medium");
+template <class Env>
+int run(char** argv) {
+  {
+    const std::string dir = argv[4];
+    Env env;
+    const Index O = env.obs_dim(), A = env.act_dim();
+    algo::SdvConfig cfg = algo::make_config(O, A, argv[2]);
     // The sweep's settings (results/mujoco-avx2/mujoco-avx2.sweep), which the checkpoint's sizes
     // must match.
-    cfg.seed = std::strtoull(argv[3], nullptr, 10);
+    cfg.seed = std::strtoull(argv[5], nullptr, 10);
     cfg.model_steps = 500000, cfg.epochs = 1000, cfg.holdout_fraction = 0.01;
     cfg.phase1_stop.value_tol = 0.01, cfg.phase1_stop.value_window = 10000, cfg.phase1_stop.model_patience = 20;
-    const data::Dataset ds = data::load_d4rl_hdf5(argv[1]);
-    algo::SdvPipeline<envs::Hopper, envs::HopperTermination> run(cfg, ds, envs::Hopper{}, envs::HopperTermination{});
+    const data::Dataset ds = data::load_d4rl_hdf5(argv[3]);
+    algo::SdvPipeline<Env, typename Env::Termination> run(cfg, ds, Env{}, env.termination());
     const std::string used = io::load_checkpoint_or_previous(dir + "/checkpoint.bin", run);
     std::printf("%s: model step %lld, epoch %lld\n", used.c_str(), static_cast<long long>(run.model_steps_done()),
                 static_cast<long long>(run.epochs_done()));
@@ -55,11 +54,10 @@ int main(int argc, char** argv) {
     const auto* norm = run.policy_normalizer();
     const auto& models = run.models();
     const auto& sac = run.sac();
-    const int episodes = std::atoi(argv[4]);
-    Rng rng(std::strtoull(argv[5], nullptr, 10));
+    const int episodes = std::atoi(argv[6]);
+    Rng rng(std::strtoull(argv[7], nullptr, 10));
 
     Stat last10, before50_100, fell_early, full_early, all;
-    envs::Hopper env;
     rl::TanhGaussianActor<float>::Workspace aws;
     nn::Mlp<float>::Workspace qw[2];
     typename models::GaussianMlp<float>::Workspace tw, gw;
@@ -116,6 +114,21 @@ int main(int argc, char** argv) {
     fell_early.print("falling episodes: earlier steps");
     full_early.print("full-length episodes: steps before 700");
     all.print("all (full-length ones before step 700)");
+  }
+  return 0;
+}
+
+int main(int argc, char** argv) {
+  if (argc != 8) {
+    std::fprintf(stderr, "usage: critic_at_falls ENV PRESET DATASET RUN_SEED_DIR SEED EPISODES EVAL_SEED\n");
+    return 2;
+  }
+  try {
+    const std::string env = argv[1];
+    if (env == "hopper") return run<envs::Hopper>(argv);
+    if (env == "walker2d") return run<envs::Walker2d>(argv);
+    std::fprintf(stderr, "critic_at_falls: ENV must be hopper or walker2d (they can fall), not '%s'\n", argv[1]);
+    return 2;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "critic_at_falls: %s\n", e.what());
     return 2;

@@ -1,4 +1,5 @@
-// scratch: does the transition model T see the falls the final policy meets in the real hopper?
+// scratch: does the transition model T see the falls the final policy meets in the real hopper
+// (or walker2d)?
 // Runs the policy (deterministic, as the evaluations) for EPISODES real episodes and scores T on
 // the real transitions it met, by group: the falling transition itself (the real episode
 // terminates there), the 10 steps before it, the policy's other steps, and the dataset's own
@@ -6,7 +7,8 @@
 // fires on T's prediction (its mean, and the mean over 32 of its samples, as k = 1 rollouts draw
 // them), T's RMS error on s' in normalised units, and the penalty lambda * |T - g| the shaping
 // gives (T's sample, L2, the preset's lambda).
-//   model_at_falls MODELS POLICY DATASET EPISODES SEED
+//   model_at_falls ENV PRESET MODELS POLICY DATASET EPISODES SEED
+// (ENV hopper or walker2d; PRESET the run's, e.g. hopper-medium: it gives lambda and the shapes.)
 #include <sdv/algo/policy.hpp>
 #include <sdv/algo/sdv.hpp>
 #include <sdv/data/d4rl_hdf5.hpp>
@@ -19,9 +21,10 @@
 using namespace sdv;
 
 namespace {
-constexpr Index O = 11, A = 3, kSamples = 32;
+constexpr Index kSamples = 32;
 
 struct Group {
+  Index O, A;
   Matrix<float> s, a, s1;  // raw, one column per transition
   std::vector<float> cols;
   void add(const Eigen::VectorXd& obs, const Eigen::VectorXd& act, const Eigen::VectorXd& next) {
@@ -32,9 +35,10 @@ struct Group {
   Index size() const { return static_cast<Index>(cols.size()) / (2 * O + A); }
 };
 
+template <class Term>
 void score(const char* name, const Group& g, const algo::SdvModels<float>& m, const algo::ShapingConfig& shaping,
-           Rng& rng) {
-  const Index n = g.size();
+           const Term& term, Rng& rng) {
+  const Index n = g.size(), O = g.O, A = g.A;
   if (n == 0) { std::printf("%-34s      0 transitions\n", name); return; }
   Matrix<float> in(O + A, n), s1n(O, n), s1(O, n);
   for (Index j = 0; j < n; ++j) {
@@ -48,7 +52,6 @@ void score(const char* name, const Group& g, const algo::SdvModels<float>& m, co
   typename models::GaussianMlp<float>::Workspace tw, gw;
   m.transition.forward(tw, in);
   m.guidance.forward(gw, in.topRows(O));
-  envs::HopperTermination term;
   Matrix<float> pred = tw.mean.topRows(O), dummy_a(A, n);
   m.state_norm.denormalize(pred);
   Vector<float> done(n);
@@ -75,25 +78,24 @@ void score(const char* name, const Group& g, const algo::SdvModels<float>& m, co
 }
 }  // namespace
 
-int main(int argc, char** argv) {
-  if (argc != 6) {
-    std::fprintf(stderr, "usage: model_at_falls MODELS POLICY DATASET EPISODES SEED\n");
-    return 2;
-  }
-  try {
-    algo::SdvConfig cfg = algo::make_config(O, A, "hopper-medium");
+template <class Env>
+int run(char** argv) {
+  {
+    Env env;
+    const Index O = env.obs_dim(), A = env.act_dim();
+    const auto term = env.termination();
+    algo::SdvConfig cfg = algo::make_config(O, A, argv[2]);
     Rng init(0);
     algo::SdvModels<float> m(cfg.models, data::Normalizer<float>(O), init);
-    nn::load_parameters(argv[1], m, "sdv_models");
+    nn::load_parameters(argv[3], m, "sdv_models");
     require(!m.cfg.predict_delta, "this scratch analysis reads T as predicting s' itself", "model_at_falls",
             "predict_delta false", "true");
-    const algo::Policy policy = algo::load_policy(argv[2]);
-    const data::Dataset d = data::load_d4rl_hdf5(argv[3]);
-    const int episodes = std::atoi(argv[4]);
-    Rng rng(std::strtoull(argv[5], nullptr, 10));
+    const algo::Policy policy = algo::load_policy(argv[4]);
+    const data::Dataset d = data::load_d4rl_hdf5(argv[5]);
+    const int episodes = std::atoi(argv[6]);
+    Rng rng(std::strtoull(argv[7], nullptr, 10));
 
-    Group fall, before, rest, d_term, d_rest;
-    envs::Hopper env;
+    Group fall{O, A}, before{O, A}, rest{O, A}, d_term{O, A}, d_rest{O, A};
     rl::TanhGaussianActor<float>::Workspace aws;
     int falls = 0;
     long steps = 0;
@@ -124,13 +126,28 @@ int main(int argc, char** argv) {
       if (d.terminals[j]) d_term.add(d.observations.col(j), d.actions.col(j), d.next_observations.col(j));
       else if (j % 50 == 0) d_rest.add(d.observations.col(j), d.actions.col(j), d.next_observations.col(j));
     }
-    std::printf("policy %s: %d episodes, %d fell (%.1f%%), %ld steps, %.3f%% of steps fall\n", argv[2], episodes, falls,
+    std::printf("policy %s: %d episodes, %d fell (%.1f%%), %ld steps, %.3f%% of steps fall\n", argv[4], episodes, falls,
                 100.0 * falls / episodes, steps, 100.0 * falls / steps);
-    score("policy: the falling transition", fall, m, cfg.shaping, rng);
-    score("policy: the 10 steps before it", before, m, cfg.shaping, rng);
-    score("policy: other steps (every 10th)", rest, m, cfg.shaping, rng);
-    score("dataset: terminal transitions", d_term, m, cfg.shaping, rng);
-    score("dataset: others (every 50th)", d_rest, m, cfg.shaping, rng);
+    score("policy: the falling transition", fall, m, cfg.shaping, term, rng);
+    score("policy: the 10 steps before it", before, m, cfg.shaping, term, rng);
+    score("policy: other steps (every 10th)", rest, m, cfg.shaping, term, rng);
+    score("dataset: terminal transitions", d_term, m, cfg.shaping, term, rng);
+    score("dataset: others (every 50th)", d_rest, m, cfg.shaping, term, rng);
+  }
+  return 0;
+}
+
+int main(int argc, char** argv) {
+  if (argc != 8) {
+    std::fprintf(stderr, "usage: model_at_falls ENV PRESET MODELS POLICY DATASET EPISODES SEED\n");
+    return 2;
+  }
+  try {
+    const std::string env = argv[1];
+    if (env == "hopper") return run<envs::Hopper>(argv);
+    if (env == "walker2d") return run<envs::Walker2d>(argv);
+    std::fprintf(stderr, "model_at_falls: ENV must be hopper or walker2d (they can fall), not '%s'\n", argv[1]);
+    return 2;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "model_at_falls: %s\n", e.what());
     return 2;
