@@ -14,6 +14,8 @@
 #include <sdv/envs/mujoco.hpp>
 #include <sdv/io/checkpoint.hpp>
 
+#include "fallable_env.hpp"
+
 #include <cstdio>
 
 using namespace sdv;
@@ -63,20 +65,11 @@ int run(char** argv) {
     typename models::GaussianMlp<float>::Workspace tw, gw;
     int falls = 0;
     for (int e = 0; e < episodes; ++e) {
-      std::vector<Eigen::VectorXd> S, Ac;
+      const RealEpisode ep = real_episode(env, policy, aws, rng);
+      const auto &S = ep.obs, &Ac = ep.act;
+      const bool fell = ep.fell;
       std::vector<double> R;
-      Eigen::VectorXd obs, next;
-      env.reset(rng, obs);
-      bool fell = false;
-      for (int t = 0; t < env.max_episode_steps(); ++t) {
-        policy.act(aws, obs, nullptr);
-        const Eigen::VectorXd act = aws.action.col(0).cast<double>();
-        const auto r = env.step(act, next);
-        S.push_back(obs), Ac.push_back(act), R.push_back(run.reward_scale().apply(r.reward));
-        obs = next;
-        if (r.terminated) { fell = true; break; }
-        if (r.truncated) break;
-      }
+      for (double r : ep.reward) R.push_back(run.reward_scale().apply(r));
       falls += fell;
       const Index n = static_cast<Index>(S.size());
       std::vector<double> G(n);
@@ -119,18 +112,6 @@ int run(char** argv) {
 }
 
 int main(int argc, char** argv) {
-  if (argc != 8) {
-    std::fprintf(stderr, "usage: critic_at_falls ENV PRESET DATASET RUN_SEED_DIR SEED EPISODES EVAL_SEED\n");
-    return 2;
-  }
-  try {
-    const std::string env = argv[1];
-    if (env == "hopper") return run<envs::Hopper>(argv);
-    if (env == "walker2d") return run<envs::Walker2d>(argv);
-    std::fprintf(stderr, "critic_at_falls: ENV must be hopper or walker2d (they can fall), not '%s'\n", argv[1]);
-    return 2;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "critic_at_falls: %s\n", e.what());
-    return 2;
-  }
+  return with_fallable_env("critic_at_falls", "ENV PRESET DATASET RUN_SEED_DIR SEED EPISODES EVAL_SEED", argc, argv, 8,
+                           [&](auto env) { return run<decltype(env)>(argv); });
 }

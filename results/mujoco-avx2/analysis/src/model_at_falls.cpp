@@ -13,6 +13,8 @@
 #include <sdv/algo/sdv.hpp>
 #include <sdv/data/d4rl_hdf5.hpp>
 #include <sdv/envs/mujoco.hpp>
+
+#include "fallable_env.hpp"
 #include <sdv/nn/parameter_file.hpp>
 
 #include <cstdio>
@@ -100,19 +102,9 @@ int run(char** argv) {
     int falls = 0;
     long steps = 0;
     for (int e = 0; e < episodes; ++e) {
-      std::vector<Eigen::VectorXd> S, Aa, S1;
-      Eigen::VectorXd obs, next;
-      env.reset(rng, obs);
-      bool fell = false;
-      for (int t = 0; t < env.max_episode_steps(); ++t) {
-        policy.act(aws, obs, nullptr);
-        const Eigen::VectorXd act = aws.action.col(0).cast<double>();
-        const auto r = env.step(act, next);
-        S.push_back(obs), Aa.push_back(act), S1.push_back(next);
-        obs = next;
-        if (r.terminated) { fell = true; break; }
-        if (r.truncated) break;
-      }
+      const RealEpisode ep = real_episode(env, policy, aws, rng);
+      const auto &S = ep.obs, &Aa = ep.act, &S1 = ep.next;
+      const bool fell = ep.fell;
       const Index len = static_cast<Index>(S.size());
       steps += len;
       falls += fell;
@@ -138,18 +130,6 @@ int run(char** argv) {
 }
 
 int main(int argc, char** argv) {
-  if (argc != 8) {
-    std::fprintf(stderr, "usage: model_at_falls ENV PRESET MODELS POLICY DATASET EPISODES SEED\n");
-    return 2;
-  }
-  try {
-    const std::string env = argv[1];
-    if (env == "hopper") return run<envs::Hopper>(argv);
-    if (env == "walker2d") return run<envs::Walker2d>(argv);
-    std::fprintf(stderr, "model_at_falls: ENV must be hopper or walker2d (they can fall), not '%s'\n", argv[1]);
-    return 2;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "model_at_falls: %s\n", e.what());
-    return 2;
-  }
+  return with_fallable_env("model_at_falls", "ENV PRESET MODELS POLICY DATASET EPISODES SEED", argc, argv, 8,
+                           [&](auto env) { return run<decltype(env)>(argv); });
 }
