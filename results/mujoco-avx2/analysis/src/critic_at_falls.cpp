@@ -3,7 +3,8 @@
 // (deterministic, as the evaluations) for EPISODES real episodes and compares, by group of steps,
 // the critics' min(Q1, Q2)(s, pi(s)) with the discounted return the real hopper paid from there
 // (scaled rewards as SAC sees them, gamma 0.99, no penalty, no entropy term), and gives the
-// shaping's penalty lambda |T - g| on those steps (T's sample, as the rollouts draw it).
+// shaping's penalty lambda |T - g| on those steps (T's sample, as the rollouts draw it) and the
+// shaped reward a one-step rollout would give there (T's clipped reward minus the penalty).
 //   critic_at_falls ENV PRESET DATASET RUN_SEED_DIR SEED EPISODES EVAL_SEED
 // (ENV hopper or walker2d; PRESET the run's, e.g. hopper-medium; RUN_SEED_DIR e.g.
 // /work/runs/mujoco-avx2/runs/hopper-medium/sdv/s2/seed2, with checkpoint.bin and policy.bin;
@@ -24,13 +25,13 @@ namespace {
 constexpr double kGamma = 0.99;
 
 struct Stat {
-  double q = 0, g = 0, pen = 0;
+  double q = 0, g = 0, pen = 0, shaped = 0;
   long n = 0;
-  void add(double q_, double g_, double p_) { q += q_, g += g_, pen += p_, ++n; }
+  void add(double q_, double g_, double p_, double r_) { q += q_, g += g_, pen += p_, shaped += r_, ++n; }
   void print(const char* name) const {
     if (!n) { std::printf("%-44s     0 steps\n", name); return; }
-    std::printf("%-44s %6ld steps  critic Q %7.2f  real return %7.2f  Q - return %+7.2f  penalty %.2f\n", name, n,
-                q / n, g / n, (q - g) / n, pen / n);
+    std::printf("%-44s %6ld steps  critic Q %7.2f  real return %7.2f  Q - return %+7.2f  penalty %.2f  shaped reward %+.2f\n",
+                name, n, q / n, g / n, (q - g) / n, pen / n, shaped / n);
   }
 };
 }  // namespace
@@ -53,6 +54,9 @@ int run(char** argv) {
     std::printf("%s: model step %lld, epoch %lld\n", used.c_str(), static_cast<long long>(run.model_steps_done()),
                 static_cast<long long>(run.epochs_done()));
     const algo::Policy policy = algo::load_policy(dir + "/policy.bin");
+    // The rollouts clip T's reward to the data's range of scaled rewards (SdvPipeline does so).
+    cfg.shaping.r_min = run.reward_scale().apply(ds.rewards.minCoeff());
+    cfg.shaping.r_max = run.reward_scale().apply(ds.rewards.maxCoeff());
     const auto* norm = run.policy_normalizer();
     const auto& models = run.models();
     const auto& sac = run.sac();
@@ -93,11 +97,11 @@ int run(char** argv) {
         const double pen = algo::shape_reward<float>(cfg.shaping, sample.col(t).head(O), gw.mean.col(t), r);
         const double q = std::min(q1(0, t), q2(0, t));
         const bool cut = !fell && t >= n - 300;  // too near the time limit for the return to mean much
-        if (!cut) all.add(q, G[t], pen);
-        if (fell && t >= n - 10) last10.add(q, G[t], pen);
-        else if (fell && t >= n - 100 && t < n - 50) before50_100.add(q, G[t], pen);
-        else if (fell && t < n - 100) fell_early.add(q, G[t], pen);
-        else if (!fell && !cut) full_early.add(q, G[t], pen);
+        if (!cut) all.add(q, G[t], pen, r);
+        if (fell && t >= n - 10) last10.add(q, G[t], pen, r);
+        else if (fell && t >= n - 100 && t < n - 50) before50_100.add(q, G[t], pen, r);
+        else if (fell && t < n - 100) fell_early.add(q, G[t], pen, r);
+        else if (!fell && !cut) full_early.add(q, G[t], pen, r);
       }
     }
     std::printf("%d episodes, %d fell (%.0f%%); reward scale %.4f x + %.4f; alpha %.4f\n", episodes, falls,
