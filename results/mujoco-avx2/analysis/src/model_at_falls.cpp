@@ -6,7 +6,9 @@
 // terminal and non-terminal transitions. Per group: how often the rollouts' termination function
 // fires on T's prediction (its mean, and the mean over 32 of its samples, as k = 1 rollouts draw
 // them), T's RMS error on s' in normalised units, and the penalty lambda * |T - g| the shaping
-// gives (T's sample, L2, the preset's lambda).
+// gives (T's sample, L2, the preset's lambda). And how far the group's states lie from the data:
+// the mean distance (normalised state space) from each state to its nearest state of the dataset,
+// leaving out, for the dataset's own transitions, the states of their own episode.
 //   model_at_falls ENV PRESET MODELS POLICY DATASET EPISODES SEED
 // (ENV hopper or walker2d; PRESET the run's, e.g. hopper-medium: it gives lambda and the shapes.)
 #include <sdv/algo/policy.hpp>
@@ -18,6 +20,7 @@
 #include <sdv/nn/parameter_file.hpp>
 
 #include <cstdio>
+#include <limits>
 #include <map>
 
 using namespace sdv;
@@ -27,8 +30,8 @@ constexpr Index kSamples = 32;
 
 struct Group {
   Index O, A;
-  Matrix<float> s, a, s1;  // raw, one column per transition
-  std::vector<float> cols;
+  std::vector<float> cols;  // per transition: raw s, a, s'
+  std::vector<std::pair<Index, Index>> own_episode;  // dataset groups: the rows of each one's episode
   void add(const Eigen::VectorXd& obs, const Eigen::VectorXd& act, const Eigen::VectorXd& next) {
     cols.insert(cols.end(), obs.data(), obs.data() + O);
     cols.insert(cols.end(), act.data(), act.data() + A);
@@ -37,9 +40,33 @@ struct Group {
   Index size() const { return static_cast<Index>(cols.size()) / (2 * O + A); }
 };
 
+/// Mean over the columns of q of the distance to the nearest column of `data` (both normalised),
+/// leaving out data columns in own[j] for query j when `own` is given. Products in blocks.
+double mean_nearest_distance(const Matrix<float>& q, const Matrix<float>& data,
+                             const std::vector<std::pair<Index, Index>>& own) {
+  const Index nq = q.cols(), nd = data.cols(), bq = 2048, bd = 16384;  // blocks of 128 MB
+  Vector<float> best = Vector<float>::Constant(nq, std::numeric_limits<float>::infinity());
+  const Vector<float> qq = q.colwise().squaredNorm().transpose(), dd = data.colwise().squaredNorm().transpose();
+  Matrix<float> d2;
+  for (Index q0 = 0; q0 < nq; q0 += bq) {
+    const Index mq = std::min(bq, nq - q0);
+    for (Index c0 = 0; c0 < nd; c0 += bd) {
+      const Index nc = std::min(bd, nd - c0);
+      d2.noalias() = -2.0f * q.middleCols(q0, mq).transpose() * data.middleCols(c0, nc);  // mq x nc
+      for (Index c = 0; c < nc; ++c)
+        for (Index i = 0; i < mq; ++i) {
+          const Index j = q0 + i, row = c0 + c;
+          if (!own.empty() && row >= own[j].first && row < own[j].second) continue;
+          best(j) = std::min(best(j), d2(i, c) + qq(j) + dd(row));
+        }
+    }
+  }
+  return best.cwiseMax(0.0f).cwiseSqrt().cast<double>().mean();
+}
+
 template <class Term>
 void score(const char* name, const Group& g, const algo::SdvModels<float>& m, const algo::ShapingConfig& shaping,
-           const Term& term, Rng& rng) {
+           const Term& term, const Matrix<float>& data_norm, Rng& rng) {
   const Index n = g.size(), O = g.O, A = g.A;
   if (n == 0) { std::printf("%-34s      0 transitions\n", name); return; }
   Matrix<float> in(O + A, n), s1n(O, n), s1(O, n);
@@ -74,9 +101,11 @@ void score(const char* name, const Group& g, const algo::SdvModels<float>& m, co
     term(s1, dummy_a, raw, done);
     sample_done += done.cast<double>().sum();
   }
-  std::printf("%-34s %6lld transitions  T's mean terminates %5.1f%%  T's samples %5.1f%%  RMS error %.3f  penalty %.2f\n",
+  const double near = mean_nearest_distance(in.topRows(O), data_norm, g.own_episode);
+  std::printf("%-34s %6lld transitions  T's mean terminates %5.1f%%  T's samples %5.1f%%  RMS error %.3f  penalty %.2f"
+              "  to the data %.3f\n",
               name, static_cast<long long>(n), 100 * mean_done, 100 * sample_done / (kSamples * n), rms,
-              penalty / (kSamples * n));
+              penalty / (kSamples * n), near);
 }
 }  // namespace
 
@@ -114,17 +143,22 @@ int run(char** argv) {
         else if (t % 10 == 0) rest.add(S[t], Aa[t], S1[t]);  // every 10th: enough, and less correlated
       }
     }
-    for (Index j = 0; j < d.size(); ++j) {
-      if (d.terminals[j]) d_term.add(d.observations.col(j), d.actions.col(j), d.next_observations.col(j));
-      else if (j % 50 == 0) d_rest.add(d.observations.col(j), d.actions.col(j), d.next_observations.col(j));
-    }
+    for (const auto& [b, e] : data::episodes(d))
+      for (Index j = b; j < e; ++j) {
+        Group* to = d.terminals[j] ? &d_term : (j % 50 == 0 ? &d_rest : nullptr);
+        if (!to) continue;
+        to->add(d.observations.col(j), d.actions.col(j), d.next_observations.col(j));
+        to->own_episode.emplace_back(b, e);
+      }
+    Matrix<float> data_norm = d.observations.cast<float>();
+    m.state_norm.normalize(data_norm);
     std::printf("policy %s: %d episodes, %d fell (%.1f%%), %ld steps, %.3f%% of steps fall\n", argv[4], episodes, falls,
                 100.0 * falls / episodes, steps, 100.0 * falls / steps);
-    score("policy: the falling transition", fall, m, cfg.shaping, term, rng);
-    score("policy: the 10 steps before it", before, m, cfg.shaping, term, rng);
-    score("policy: other steps (every 10th)", rest, m, cfg.shaping, term, rng);
-    score("dataset: terminal transitions", d_term, m, cfg.shaping, term, rng);
-    score("dataset: others (every 50th)", d_rest, m, cfg.shaping, term, rng);
+    score("policy: the falling transition", fall, m, cfg.shaping, term, data_norm, rng);
+    score("policy: the 10 steps before it", before, m, cfg.shaping, term, data_norm, rng);
+    score("policy: other steps (every 10th)", rest, m, cfg.shaping, term, data_norm, rng);
+    score("dataset: terminal transitions", d_term, m, cfg.shaping, term, data_norm, rng);
+    score("dataset: others (every 50th)", d_rest, m, cfg.shaping, term, data_norm, rng);
   }
   return 0;
 }
