@@ -6,10 +6,10 @@
 set -u
 B=${1:-build/benchmarks/sdv_bench}
 if [ ! -x "$B" ]; then echo "side_by_side.sh: no executable sdv_bench at '$B'" >&2; exit 2; fi
-PIDS=$(pgrep -f -d ' ' '(^|/)sdv_(train|make_dataset)( |$)' || true)
+source "$(dirname "$0")/../pause_jobs.sh"
 TMP=$(mktemp -d)
-trap '[ -n "$PIDS" ] && kill -CONT $PIDS; rm -rf "$TMP"' EXIT
-if [ -n "$PIDS" ]; then echo "pausing $PIDS" >&2; kill -STOP $PIDS; fi
+trap 'continue_jobs; rm -rf "$TMP"' EXIT
+pause_jobs
 run() { OMP_WAIT_POLICY=passive "$B" --benchmark_filter="^$1/threads:$2/compute:1/real_time\$" --benchmark_min_time=$3 --benchmark_format=csv 2>/dev/null | grep '^"' | cut -d, -f1,3; }
 for r in 1 2 3; do
   for bm in BM_SacUpdate BM_SdvModelStep; do

@@ -7,9 +7,9 @@ set -u
 B=${1:-build/benchmarks/sdv_bench}
 ROUNDS=${2:-5}
 if [ ! -x "$B" ]; then echo "swish_share.sh: no executable sdv_bench at '$B'" >&2; exit 2; fi
-PIDS=$(pgrep -f -d ' ' '(^|/)sdv_(train|make_dataset)( |$)' || true)
-trap '[ -n "$PIDS" ] && kill -CONT $PIDS' EXIT
-if [ -n "$PIDS" ]; then echo "pausing $PIDS" >&2; kill -STOP $PIDS; fi
+source "$(dirname "$0")/../pause_jobs.sh"
+trap continue_jobs EXIT
+pause_jobs
 run() {
   OMP_WAIT_POLICY=passive "$B" --benchmark_filter="^$1/threads:1/compute:1(/real_time)?\$" --benchmark_min_time=$2 \
     --benchmark_format=csv 2>/dev/null | grep '^"' | cut -d, -f1,3,5,11-

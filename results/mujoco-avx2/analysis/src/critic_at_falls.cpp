@@ -1,14 +1,15 @@
 // scratch: what SAC's critics think of the states from which the final policy falls. Loads a
-// finished hopper or walker2d SDV run's last checkpoint (the sweeps' settings), runs its policy
-// (deterministic, as the evaluations) for EPISODES real episodes and compares, by group of steps,
-// the critics' min(Q1, Q2)(s, pi(s)) with the discounted return the real hopper paid from there
-// (scaled rewards as SAC sees them, gamma 0.99, no penalty, no entropy term), and gives the
-// shaping's penalty lambda |T - g| on those steps (T's sample, as the rollouts draw it) and the
-// shaped reward a one-step rollout would give there (T's clipped reward minus the penalty).
+// finished hopper or walker2d SDV run's last checkpoint (with the run's settings, from its
+// config.json), runs its policy (deterministic, as the evaluations) for EPISODES real episodes and
+// compares, by group of steps, the critics' min(Q1, Q2)(s, pi(s)) with the discounted return the
+// real hopper paid from there (scaled rewards as SAC sees them, gamma 0.99, no penalty, no entropy
+// term), and gives the shaping's penalty lambda |T - g| on those steps (T's sample, as the
+// rollouts draw it) and the shaped reward a one-step rollout would give there (T's clipped reward
+// minus the penalty).
 //   critic_at_falls ENV PRESET DATASET RUN_SEED_DIR SEED EPISODES EVAL_SEED
 // (ENV hopper or walker2d; PRESET the run's, e.g. hopper-medium; RUN_SEED_DIR e.g.
 // /work/runs/mujoco-avx2/runs/hopper-medium/sdv/s2/seed2, with checkpoint.bin and policy.bin;
-// SEED the run's seed.)
+// SEED the run's seed, checked against its config.json.)
 #include <sdv/algo/policy.hpp>
 #include <sdv/algo/sdv.hpp>
 #include <sdv/data/d4rl_hdf5.hpp>
@@ -16,6 +17,7 @@
 #include <sdv/io/checkpoint.hpp>
 
 #include "fallable_env.hpp"
+#include "run_config.hpp"
 
 #include <cstdio>
 
@@ -42,12 +44,8 @@ int run(char** argv) {
     const std::string dir = argv[4];
     Env env;
     const Index O = env.obs_dim(), A = env.act_dim();
-    algo::SdvConfig cfg = algo::make_config(O, A, argv[2]);
-    // The sweep's settings (results/mujoco-avx2/mujoco-avx2.sweep), which the checkpoint's sizes
-    // must match.
-    cfg.seed = std::strtoull(argv[5], nullptr, 10);
-    cfg.model_steps = 500000, cfg.epochs = 1000, cfg.holdout_fraction = 0.01;
-    cfg.phase1_stop.value_tol = 0.01, cfg.phase1_stop.value_window = 10000, cfg.phase1_stop.model_patience = 20;
+    // The run's own settings (its config.json), which the checkpoint's sizes must match.
+    algo::SdvConfig cfg = run_config(dir, O, A, argv[2], std::strtoull(argv[5], nullptr, 10));
     const data::Dataset ds = data::load_d4rl_hdf5(argv[3]);
     algo::SdvPipeline<Env, typename Env::Termination> run(cfg, ds, Env{}, env.termination());
     const std::string used = io::load_checkpoint_or_previous(dir + "/checkpoint.bin", run);
