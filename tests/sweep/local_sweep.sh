@@ -274,6 +274,15 @@ grep -q "^Unfinished runs (partial" lost_archive/results.md &&
   grep -Eq "^\| pendulum-medium-replay \| SDV \| – \| 0 \| [0-9]+ of 20 \| -?[0-9.]+ \| -?[0-9.]+ \|$" lost_archive/results.md &&
   grep -Eq "^\| pendulum-medium-replay \| SDV \| – \| 0 of [0-9] \| – \|" lost_archive/results.md ||
   { cat lost_archive/results.md; fail "lost machine: the unfinished run's partial row"; }
+# Restarted on another machine, a run repeats its epochs bit for bit, so until it passes its
+# archived log its own is a prefix of it: archive keeps the longer one (here the run's log is cut
+# to its first epoch).
+arch_log=lost_archive/runs/pendulum-medium-replay/sdv/s0/seed0/policy.csv
+cp "$arch_log" archived_policy.csv
+head -n 2 "$lost_run/seed0/policy.csv" > cut_policy.csv && mv cut_policy.csv "$lost_run/seed0/policy.csv"
+"$py" "$tool" archive lost.sweep --out lost > archive1b.log
+cmp -s archived_policy.csv "$arch_log" && grep -q "kept 1 longer archived log" archive1b.log ||
+  { cat archive1b.log; fail "archive: a restarted run's shorter log replaced the longer archived one"; }
 rm -rf lost
 "$py" "$tool" local lost.sweep --out lost --only 'pendulum-medium-replay/sdv/s0' > lost2.log 2>&1 || { cat lost2.log; fail "lost machine: rerun"; }
 grep -q "phase-1 fit restored from" "$lost_run/run.log" && grep -q "starts phase 2 from the phase-1 fit" "$lost_run/run.log" ||
@@ -289,7 +298,7 @@ rm -rf lost
 grep -q "1 runs, 1 finished before, 0 to run" lost3.log || { cat lost3.log; fail "lost machine: an archived run ran again"; }
 "$py" "$tool" status lost.sweep --out lost > status_lost.txt
 grep -q "done .*pendulum-medium-replay/sdv/s0 .*archived in" status_lost.txt || { cat status_lost.txt; fail "status of an archived run"; }
-echo "lost machine: finished runs count as done from the archive; an unfinished one restarts from its fit, bitwise identical"
+echo "lost machine: finished runs count as done from the archive; an unfinished one restarts from its fit, bitwise identical; a restarted run's shorter log does not replace its longer archived one"
 
 # A run the divergence guard stops (here SAC at learning rate 1: its mean Q passes the bound in
 # the first epoch) is an outcome, not a failure: diverged.json, state "diverged", not run again,
