@@ -998,3 +998,46 @@ TEST(GuidanceFollower, TakesTheActionWhosePredictedNextStateIsNearestTheGuidance
   fc.candidates = 0;
   EXPECT_THROW(algo::GuidanceFollower<double>(m, fc), InvalidArgument);
 }
+
+TEST(SdvPipeline, ARunStartedFromAFitKeepsItsPhase1DiagnosticsAcrossAResume) {
+  // A run that starts phase 2 from a phase-1 fit never trains its own values; stopped in phase 2
+  // and resumed from its checkpoint, it must still report the fit's diagnostics, not a measurement
+  // of the untrained values (mean V near 0, every weight at w_max), and write the fit's into a fit.
+  const auto d = bad_input::tiny_pendulum_data(64);
+  auto cfg = bad_input::tiny_config(5);
+  cfg.model_steps = 40;
+  cfg.epochs = 3;
+  const auto tmp = std::filesystem::temp_directory_path();
+  const std::string fit = (tmp / "sdv_test_fit_diag.fit").string(), ckpt = (tmp / "sdv_test_fit_diag.ckpt").string();
+  bad_input::TinyPipeline fitted(cfg, d, envs::Pendulum(), envs::Pendulum::termination());
+  fitted.train_models();
+  io::save_fit(fit, fitted);
+  const algo::Phase1Diagnostics want = fitted.phase1_diagnostics();
+  ASSERT_TRUE(std::isfinite(want.v_mean));
+  {
+    bad_input::TinyPipeline first(cfg, d, envs::Pendulum(), envs::Pendulum::termination());
+    io::load_fit(fit, first);
+    first.set_checkpointing(1000000, [&] { io::save_checkpoint(ckpt, first); }, [&] { return first.epochs_done() >= 1; });
+    first.train_policy();
+    ASSERT_TRUE(first.stopped());
+  }
+  bad_input::TinyPipeline resumed(cfg, d, envs::Pendulum(), envs::Pendulum::termination());
+  io::load_checkpoint(ckpt, resumed);
+  ASSERT_EQ(resumed.epochs_done(), 1);
+  const auto got = algo::diagnostic_values(resumed.phase1_diagnostics());
+  const auto expected = algo::diagnostic_values(want);
+  for (std::size_t i = 0; i < got.size(); ++i) EXPECT_EQ(got[i], expected[i]) << "diagnostic " << i;
+  // The values measured as they are in the resumed run are not the fit's: what the test guards against.
+  bad_input::TinyPipeline untrained(cfg, d, envs::Pendulum(), envs::Pendulum::termination());
+  EXPECT_NE(untrained.phase1_diagnostics().v_mean, want.v_mean);
+  // A fit written by the resumed run carries the same diagnostics (sdv_train rewrites fit.bin).
+  const std::string refit = (tmp / "sdv_test_fit_diag_2.fit").string();
+  bad_input::TinyPipeline again(cfg, d, envs::Pendulum(), envs::Pendulum::termination());
+  io::load_checkpoint(ckpt, again);
+  io::save_fit(refit, again);
+  bad_input::TinyPipeline from_refit(cfg, d, envs::Pendulum(), envs::Pendulum::termination());
+  io::load_fit(refit, from_refit);
+  const auto refit_got = algo::diagnostic_values(from_refit.phase1_diagnostics());
+  for (std::size_t i = 0; i < refit_got.size(); ++i) EXPECT_EQ(refit_got[i], expected[i]) << "diagnostic " << i;
+  for (const auto& p : {fit, ckpt, ckpt + ".prev", refit}) std::filesystem::remove(p);
+}

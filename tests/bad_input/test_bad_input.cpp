@@ -541,7 +541,14 @@ TEST(BadCheckpointFiles, TruncatedChangedForeignAndFieldValues) {
   };
   check(with(0, "SDVPARAM"), "not an sdv checkpoint", "parameter-file magic");
   check(with(0, std::string(8, '\0')), "not an sdv checkpoint", "zero magic");
-  for (std::uint32_t v : {0u, 1u, 3u, 0xFFFFFFFFu}) check(with(8, u32(v)), "version", "version " + std::to_string(v));
+  for (std::uint32_t v : {0u, 1u, 4u, 0xFFFFFFFFu}) check(with(8, u32(v)), "version", "version " + std::to_string(v));
+  {  // Version 2 (before the fit-diagnostics flag, this run's last byte: 0) still loads.
+    std::string v2 = body.substr(0, body.size() - 1);
+    ASSERT_EQ(body.back(), '\0');
+    v2.replace(8, 4, u32(2));
+    bad_input::write_bytes(p, bad_input::with_checksum(v2));
+    EXPECT_NO_THROW(load(p)) << "a version-2 checkpoint";
+  }
   check(with(12, u64(0)), "another dataset", "fingerprint 0");
   auto i64 = [](std::int64_t v) { return std::string(reinterpret_cast<const char*>(&v), 8); };
   for (std::int64_t m : {std::int64_t(-1), std::int64_t(cfg.model_steps + 1), std::numeric_limits<std::int64_t>::min()})

@@ -17,6 +17,7 @@
 #include <sdv/data/transition_batch.hpp>
 #include <sdv/value/expectile_value_learner.hpp>
 
+#include <array>
 #include <cmath>
 
 namespace sdv::algo {
@@ -25,6 +26,14 @@ struct Phase1Diagnostics {
   double v_mean = NAN, q_mean = NAN, t_at_cap = NAN, g_at_cap = NAN;
   double t_rms_error = NAN, t_mean_std = NAN, tg_rms = NAN, t_rms_std = NAN;
 };
+
+/// The fields in the order files store them (fit files, checkpoints).
+inline std::array<double, 8> diagnostic_values(const Phase1Diagnostics& d) {
+  return {d.v_mean, d.q_mean, d.t_at_cap, d.g_at_cap, d.t_rms_error, d.t_mean_std, d.tg_rms, d.t_rms_std};
+}
+inline std::array<double*, 8> diagnostic_fields(Phase1Diagnostics& d) {
+  return {&d.v_mean, &d.q_mean, &d.t_at_cap, &d.g_at_cap, &d.t_rms_error, &d.t_mean_std, &d.tg_rms, &d.t_rms_std};
+}
 
 /// Sample chunks of the value learner's batch size; the same transitions at every call.
 struct DiagnosticsConfig {

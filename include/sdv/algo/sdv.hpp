@@ -136,9 +136,7 @@ struct Phase1Fit {
     w.put<std::uint8_t>(converged ? 1 : 0);
     w.put<std::int64_t>(phase1_steps);
     w.put<double>(phase1_seconds);
-    const auto& d = diagnostics;
-    for (double x : {d.v_mean, d.q_mean, d.t_at_cap, d.g_at_cap, d.t_rms_error, d.t_mean_std, d.tg_rms, d.t_rms_std})
-      w.put<double>(x);
+    for (double x : diagnostic_values(diagnostics)) w.put<double>(x);
   }
   void read(BinaryReader& r) {
     fingerprint = r.get<std::uint64_t>("fit.fingerprint");
@@ -149,10 +147,7 @@ struct Phase1Fit {
     converged = r.get<std::uint8_t>("fit.converged") != 0;
     phase1_steps = r.get<std::int64_t>("fit.phase1_steps");
     phase1_seconds = r.get<double>("fit.phase1_seconds");
-    auto& d = diagnostics;
-    for (double* x : {&d.v_mean, &d.q_mean, &d.t_at_cap, &d.g_at_cap, &d.t_rms_error, &d.t_mean_std, &d.tg_rms,
-                      &d.t_rms_std})
-      *x = r.get<double>("fit.diagnostics");
+    for (double* x : diagnostic_fields(diagnostics)) *x = r.get<double>("fit.diagnostics");
     if (steps_done < 0 || steps_done > model_steps || phase1_steps != steps_done || !(phase1_seconds >= 0))
       throw IoError("phase-1 fit counters out of range", r.name(), "0 <= steps done <= model steps",
                     to_text(steps_done) + " of " + to_text(model_steps) + " model steps");
@@ -437,9 +432,15 @@ class SdvPipeline {
     w.put<double>(report_.phase1_seconds);
     w.put<double>(report_.phase2_seconds);
     w.put<std::int64_t>(report_.phase1_steps);
+    // Format 3: a run started from a fit keeps the fit's diagnostics across a resume (its own
+    // values were never trained, so measuring them again would describe untrained networks).
+    w.put<std::uint8_t>(fit_diagnostics_ ? 1 : 0);
+    if (fit_diagnostics_)
+      for (double x : diagnostic_values(*fit_diagnostics_)) w.put<double>(x);
   }
 
-  void read_checkpoint(BinaryReader& r) {
+  /// `format_version`: the checkpoint file's (io/checkpoint.hpp); 2 has no fit diagnostics.
+  void read_checkpoint(BinaryReader& r, std::uint32_t format_version) {
     const auto fp = r.get<std::uint64_t>("checkpoint.fingerprint");
     if (fp != fingerprint_)
       throw IoError("checkpoint belongs to another dataset or configuration", r.name(),
@@ -499,7 +500,13 @@ class SdvPipeline {
     rep.phase1_seconds = r.get<double>("checkpoint.phase1_seconds");
     rep.phase2_seconds = r.get<double>("checkpoint.phase2_seconds");
     rep.phase1_steps = r.get<std::int64_t>("checkpoint.phase1_steps");
+    std::optional<Phase1Diagnostics> fit_diag;
+    if (format_version >= 3 && r.get<std::uint8_t>("checkpoint.has_fit_diagnostics")) {
+      fit_diag.emplace();
+      for (double* x : diagnostic_fields(*fit_diag)) *x = r.get<double>("checkpoint.fit_diagnostics");
+    }
     report_ = rep;
+    fit_diagnostics_ = fit_diag;
     model_steps_done_ = m;
     epochs_done_ = e;
     phase1_converged_ = converged;

@@ -13,8 +13,10 @@
 namespace sdv::io {
 
 inline constexpr char kCheckpointMagic[8] = {'S', 'D', 'V', 'C', 'K', 'P', 'T', '\0'};
-// 2: the phase-2 divergence guard's state (issue 14).
-inline constexpr std::uint32_t kCheckpointVersion = 2;
+// 2: the phase-2 divergence guard's state (issue 14). 3: the phase-1 diagnostics of a run started
+// from a fit (whose values were not trained in this run); version 2 files still load.
+inline constexpr std::uint32_t kCheckpointVersion = 3;
+inline constexpr std::uint32_t kOldestCheckpointVersion = 2;
 
 template <class T>
 void save_checkpoint(const std::string& path, const T& object) {
@@ -33,8 +35,10 @@ std::string load_checkpoint_or_previous(const std::string& path, T& object);
 
 /// Opens a framed file (checksum, then `magic` and `version`), hands the payload to `read` and
 /// checks that it consumed all of it. `what` names the kind of file in errors.
+/// The same for formats `oldest`..`newest`; `read(r, version)` gets the file's version.
 template <class F>
-void read_framed_file(const std::string& path, const char (&magic)[8], std::uint32_t version, const char* what, F&& read) {
+void read_framed_file_versions(const std::string& path, const char (&magic)[8], std::uint32_t oldest,
+                               std::uint32_t newest, const char* what, F&& read) {
   BinaryReader r = BinaryReader::from_file(path);
   r.verify_checksum();
   char got[8];
@@ -42,15 +46,22 @@ void read_framed_file(const std::string& path, const char (&magic)[8], std::uint
   if (std::memcmp(got, magic, sizeof got) != 0)
     throw IoError(std::string("not an sdv ") + what, path, std::string("magic ") + magic, "other bytes");
   const auto v = r.get<std::uint32_t>("format_version");
-  if (v != version) throw IoError(std::string("unsupported ") + what + " version", path, to_text(version), to_text(v));
-  read(r);
+  if (v < oldest || v > newest)
+    throw IoError(std::string("unsupported ") + what + " version", path,
+                  oldest == newest ? to_text(newest) : to_text(oldest) + " to " + to_text(newest), to_text(v));
+  read(r, v);
   r.expect_end();
+}
+
+template <class F>
+void read_framed_file(const std::string& path, const char (&magic)[8], std::uint32_t version, const char* what, F&& read) {
+  read_framed_file_versions(path, magic, version, version, what, [&](BinaryReader& r, std::uint32_t) { read(r); });
 }
 
 template <class T>
 void load_checkpoint(const std::string& path, T& object) {
-  read_framed_file(path, kCheckpointMagic, kCheckpointVersion, "checkpoint",
-                   [&](BinaryReader& r) { object.read_checkpoint(r); });
+  read_framed_file_versions(path, kCheckpointMagic, kOldestCheckpointVersion, kCheckpointVersion, "checkpoint",
+                            [&](BinaryReader& r, std::uint32_t v) { object.read_checkpoint(r, v); });
 }
 
 template <class T>
