@@ -108,6 +108,20 @@ classify() {
   fi
 }
 
+# A target's temporary input file (/dev/shm or /tmp, named by its process id: tests/fuzz/) is
+# removed when the process exits normally; fork mode's children that crash or are stopped leave
+# theirs. Removes those whose process is gone.
+remove_orphan_inputs() {
+  local f pid
+  for f in /dev/shm/sdv_fuzz_*_*.* /tmp/sdv_fuzz_*_*.*; do
+    [[ -f $f ]] || continue
+    pid=${f##*_}
+    pid=${pid%%.*}
+    [[ $pid =~ ^[0-9]+$ ]] || continue
+    kill -0 "$pid" 2>/dev/null || rm -f "$f"
+  done
+}
+
 status=0
 for t in "${targets[@]}"; do
   [[ -n $t ]] || continue
@@ -157,5 +171,6 @@ for t in "${targets[@]}"; do
   else
     echo "fuzz.sh: $t: no findings in sdv's code in ${seconds}s"
   fi
+  remove_orphan_inputs
 done
 exit $status

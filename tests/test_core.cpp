@@ -4,9 +4,10 @@
 #include <sdv/core/rng.hpp>
 #include <sdv/io/progress.hpp>
 
+#include "temp_dir.hpp"
+
 #include <gtest/gtest.h>
 
-#include <cstdio>
 #include <filesystem>
 
 using namespace sdv;
@@ -83,7 +84,8 @@ TEST(Checks, ShapeAndFinite) {
 }
 
 TEST(BinaryIo, RoundTripAndTruncation) {
-  const std::string path = (std::filesystem::temp_directory_path() / "sdv_bin_test.bin").string();
+  const sdv::tests::TempDir dir("core");
+  const std::string path = dir.file("bin_test.bin");
   BinaryWriter w;
   w.put<std::int32_t>(-7);
   w.put_string("hello");
@@ -121,7 +123,6 @@ TEST(BinaryIo, RoundTripAndTruncation) {
   BinaryReader huge(h.bytes(), "huge");
   EXPECT_THROW(huge.get_matrix<float>("big"), IoError);
   EXPECT_THROW(BinaryReader::from_file("/nonexistent/sdv/file"), IoError);
-  std::filesystem::remove(path);
 }
 
 // fill_normal is the stream of normal() calls: the same values in double, within float rounding
@@ -181,12 +182,11 @@ TEST(Progress, SkippedWorkIsNotCountedInTheRate) {
 #include <fstream>
 #include <sstream>
 
-#include <unistd.h>
-
 // A run resumed by a program that logs more columns (appended at the end) keeps the old rows up
 // to the checkpoint, padded with NaN, so every row has the new header's width.
 TEST(CsvLogger, ResumeKeepsRowsUpToTheStepAndPadsThoseOfAnOlderNarrowerLog) {
-  const std::string path = (std::filesystem::temp_directory_path() / ("sdv_csv_resume_" + std::to_string(::getpid()) + ".csv")).string();
+  const sdv::tests::TempDir dir("core");
+  const std::string path = dir.file("resume.csv");
   {
     std::ofstream f(path);
     f << "epoch,score\n1,10\n2,20\n3,30\n";
@@ -207,5 +207,4 @@ TEST(CsvLogger, ResumeKeepsRowsUpToTheStepAndPadsThoseOfAnOlderNarrowerLog) {
   std::stringstream t2;
   t2 << again.rdbuf();
   EXPECT_EQ(t2.str(), "epoch,score,length,falls\n1,10,nan,nan\n");
-  std::filesystem::remove(path);
 }

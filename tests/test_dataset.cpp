@@ -7,6 +7,8 @@
 #include <sdv/data/dataset.hpp>
 #include <sdv/data/normalizer.hpp>
 
+#include "temp_dir.hpp"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -17,8 +19,6 @@
 #include <limits>
 #include <string>
 #include <vector>
-
-#include <unistd.h>
 
 using namespace sdv;
 using namespace sdv::data;
@@ -360,20 +360,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-class TempDir {
- public:
-  TempDir() : path_(fs::temp_directory_path() / ("sdv_test_dataset_" + std::to_string(::getpid()))) {
-    fs::create_directories(path_);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  std::string file(const std::string& name) const { return (path_ / name).string(); }
-
- private:
-  fs::path path_;
-};
+using sdv::tests::TempDir;
 
 /// How a raw D4RL-style test file deviates from a good one.
 enum class Flaw { None, MissingActions, ObservationsRank1, RewardsShort, NanObservation, StringObservations,
@@ -458,7 +445,7 @@ std::string expect_load_error(const std::string& path, const std::string& key) {
 }  // namespace
 
 TEST(D4rlHdf5, RawD4rlFileWithoutNextObservations) {
-  TempDir dir;
+  const TempDir dir("dataset");
   const std::string path = dir.file("raw.hdf5");
   write_raw_d4rl(path);
   const Dataset d = load_d4rl_hdf5(path);
@@ -490,14 +477,14 @@ TEST(D4rlHdf5, RawD4rlFileWithoutNextObservations) {
 }
 
 TEST(D4rlHdf5, SaveLoadRoundTrip) {
-  TempDir dir;
+  const TempDir dir("dataset");
   const std::string path = dir.file("round.hdf5");
   Dataset d = chain(7);
   d.observations(1, 2) = 0.125;  // values exact in float32
   d.rewards(3) = -2.75;
   d.terminals[2] = 1;
   d.timeouts[5] = 1;
-  d.metadata = {"walker2d-medium-v2", "medium \"quoted\"", 1234.5, 0xFFFFFFFFFFFFull};
+  d.metadata = {.env = "walker2d-medium-v2", .kind = "medium \"quoted\"", .behavior_score = 1234.5, .seed = 0xFFFFFFFFFFFFull};
   save_d4rl_hdf5(path, d);
   EXPECT_FALSE(fs::exists(path + ".tmp"));
   const Dataset b = load_d4rl_hdf5(path);
@@ -526,7 +513,7 @@ TEST(D4rlHdf5, SaveLoadRoundTrip) {
 }
 
 TEST(D4rlHdf5, CollectionMetadataAndChecksumRoundTripAndCatchAChangedFile) {
-  TempDir dir;
+  const TempDir dir("dataset");
   const std::string path = dir.file("sum.hdf5");
   Dataset d = chain(6);
   d.metadata.data_score = 44.1;
@@ -561,7 +548,7 @@ TEST(D4rlHdf5, CollectionMetadataAndChecksumRoundTripAndCatchAChangedFile) {
 }
 
 TEST(D4rlHdf5, MalformedFilesNameFileAndKey) {
-  TempDir dir;
+  const TempDir dir("dataset");
   const std::string p1 = dir.file("missing_actions.hdf5");
   write_raw_d4rl(p1, Flaw::MissingActions);
   EXPECT_HAS(expect_load_error(p1, "'actions'"), "missing required dataset");
@@ -590,7 +577,7 @@ TEST(D4rlHdf5, MalformedFilesNameFileAndKey) {
 }
 
 TEST(D4rlHdf5, TruncatedNonHdf5AndMissingFiles) {
-  TempDir dir;
+  const TempDir dir("dataset");
   // Big enough that the data dominates the file, as in real datasets.
   Dataset d = chain(2000);
   const std::string good = dir.file("good.hdf5");

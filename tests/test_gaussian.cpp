@@ -3,6 +3,8 @@
 #include <sdv/models/gaussian_mlp.hpp>
 #include <sdv/nn/parameter_file.hpp>
 
+#include "temp_dir.hpp"
+
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -150,7 +152,8 @@ TEST(GaussianMlp, SaveLoadAndModeMismatch) {
   Rng rng(6);
   GaussianMlp<float> a(small_config(VarianceMode::StateDependent));
   a.init_pytorch_default(rng);
-  const auto path = (std::filesystem::temp_directory_path() / "sdv_gauss.bin").string();
+  const sdv::tests::TempDir dir("gaussian");
+  const auto path = dir.file("gauss.bin");
   nn::save_parameters(path, a, "gaussian_mlp");
   GaussianMlp<float> b(small_config(VarianceMode::StateDependent));
   nn::load_parameters(path, b, "gaussian_mlp");
@@ -163,7 +166,6 @@ TEST(GaussianMlp, SaveLoadAndModeMismatch) {
     EXPECT_EQ(e.expected(), "state-independent");
     EXPECT_EQ(e.got(), "state-dependent");
   }
-  std::filesystem::remove(path);
 }
 
 TEST(GaussianMlp, WrongTargetShape) {

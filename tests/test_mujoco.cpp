@@ -6,6 +6,8 @@
 #include <sdv/envs/builtin.hpp>
 #include <sdv/envs/mujoco.hpp>
 
+#include "temp_dir.hpp"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -33,10 +35,10 @@ void start_at_reference_pose(Env& env) {
   env.set_state(env.init_qpos(), env.init_qvel());
 }
 
-std::string temp_file(const std::string& name, const std::string& content) {
-  const auto p = std::filesystem::temp_directory_path() / ("sdv_test_mujoco_" + name);
+std::string temp_file(const sdv::tests::TempDir& dir, const std::string& name, const std::string& content) {
+  const std::string p = dir.file(name);
   std::ofstream(p) << content;
-  return p.string();
+  return p;
 }
 
 double up(double x) { return std::nextafter(x, std::numeric_limits<double>::infinity()); }
@@ -702,7 +704,8 @@ TEST(Mujoco, MissingModelFileNamesThePathAndMujocosMessage) {
 }
 
 TEST(Mujoco, MalformedModelNamesThePathAndMujocosMessage) {
-  const std::string bad_xml = temp_file("bad.xml", "<mujoco><worldbody><body name=\"a\"></mujoco>\n");
+  const sdv::tests::TempDir dir("mujoco");
+  const std::string bad_xml = temp_file(dir, "bad.xml", "<mujoco><worldbody><body name=\"a\"></mujoco>\n");
   try {
     HalfCheetah env(bad_xml);
     FAIL() << "no error";
@@ -712,7 +715,7 @@ TEST(Mujoco, MalformedModelNamesThePathAndMujocosMessage) {
     EXPECT_NE(msg.find("XML"), std::string::npos) << msg;  // MuJoCo: "XML parse error ..."
   }
   // Well-formed XML that does not compile: MuJoCo names the bad attribute.
-  const std::string bad_model = temp_file("bad_model.xml",
+  const std::string bad_model = temp_file(dir, "bad_model.xml",
                                           "<mujoco><worldbody><body><geom type=\"capsule\" size=\"x\"/></body></worldbody></mujoco>\n");
   try {
     Walker2d env(bad_model);
@@ -729,8 +732,6 @@ TEST(Mujoco, MalformedModelNamesThePathAndMujocosMessage) {
   } catch (const InvalidArgument& e) {
     EXPECT_NE(std::string(e.what()).find("nq 6"), std::string::npos) << e.what();
   }
-  std::filesystem::remove(bad_xml);
-  std::filesystem::remove(bad_model);
 }
 
 TEST(Mujoco, ExplicitPathAndEnvironmentVariableOverride) {

@@ -5,6 +5,8 @@
 #include <sdv/nn/parameter_file.hpp>
 #include <sdv/nn/polyak.hpp>
 
+#include "temp_dir.hpp"
+
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -14,10 +16,6 @@ using namespace sdv;
 using nn::Activation;
 
 namespace {
-std::string temp_path(const std::string& name) {
-  return (std::filesystem::temp_directory_path() / name).string();
-}
-
 // Loss 0.5 * sum((y - t)^2 * c) with fixed random c: exercises every output with distinct weights.
 struct FdSetup {
   nn::Mlp<double> net;
@@ -180,20 +178,21 @@ TEST(ParameterFile, RoundTripIsBitwise) {
   Rng rng(9);
   auto net = nn::Mlp<float>::make(5, 16, 2, 3, Activation::Swish);
   net.init_pytorch_default(rng);
-  const auto path = temp_path("sdv_mlp_roundtrip.bin");
+  const sdv::tests::TempDir dir("nn");
+  const auto path = dir.file("mlp_roundtrip.bin");
   nn::save_parameters(path, net, "mlp");
   auto other = nn::Mlp<float>::make(5, 16, 2, 3, Activation::Swish);
   nn::load_parameters(path, other, "mlp");
   ASSERT_EQ(other.params().size(), net.params().size());
   EXPECT_EQ(std::memcmp(other.params().data(), net.params().data(),
                         sizeof(float) * net.params().size()), 0);
-  std::filesystem::remove(path);
 }
 
 TEST(ParameterFile, WrongArchitectureNamesBoth) {
   Rng rng(9);
   auto net = nn::Mlp<float>::make(5, 16, 2, 3, Activation::Swish);
-  const auto path = temp_path("sdv_mlp_arch.bin");
+  const sdv::tests::TempDir dir("nn");
+  const auto path = dir.file("mlp_arch.bin");
   nn::save_parameters(path, net, "mlp");
   auto other = nn::Mlp<float>::make(5, 32, 2, 3, Activation::Swish);
   try {
@@ -207,12 +206,12 @@ TEST(ParameterFile, WrongArchitectureNamesBoth) {
   auto as_double = nn::Mlp<double>::make(5, 16, 2, 3, Activation::Swish);
   EXPECT_THROW(nn::load_parameters(path, as_double, "mlp"), IoError);
   EXPECT_THROW(nn::load_parameters(path, net, "gaussian_mlp"), IoError);
-  std::filesystem::remove(path);
 }
 
 TEST(ParameterFile, CorruptAndTruncatedFilesAreRejected) {
   auto net = nn::Mlp<float>::make(5, 16, 2, 3, Activation::ReLU);
-  const auto path = temp_path("sdv_mlp_corrupt.bin");
+  const sdv::tests::TempDir dir("nn");
+  const auto path = dir.file("mlp_corrupt.bin");
   nn::save_parameters(path, net, "mlp");
   std::string bytes = read_whole_file(path);
   const auto write = [&](const std::string& b) { std::ofstream(path, std::ios::binary) << b; };
@@ -232,7 +231,6 @@ TEST(ParameterFile, CorruptAndTruncatedFilesAreRejected) {
   }
   write("not a parameter file at all");
   EXPECT_THROW(nn::load_parameters(path, net, "mlp"), IoError);
-  std::filesystem::remove(path);
 }
 
 #if defined(_OPENMP)

@@ -15,13 +15,12 @@
 #include <sdv/algo/weighted_mle.hpp>
 #include <sdv/value/expectile_value_learner.hpp>
 
+#include "temp_dir.hpp"
+
 #include <gtest/gtest.h>
 
-#include <cstdio>
 #include <filesystem>
 #include <utility>
-
-#include <unistd.h>
 
 using namespace sdv;
 
@@ -428,7 +427,8 @@ TEST(BehaviorCloning, PipelineVariantTrainsTheActorOnlyAndResumesBitwise) {
   EXPECT_EQ(full.sac().critic(0).params(), critic);  // no SAC update happened
 
   // Stopped after the first epoch, then resumed from its checkpoint: the same actor, bit for bit.
-  const std::string path = (std::filesystem::temp_directory_path() / "sdv_test_bc_resume.bin").string();
+  const sdv::tests::TempDir dir("sdv");
+  const std::string path = dir.file("bc_resume.bin");
   {
     bad_input::TinyPipeline first(cfg, d, envs::Pendulum(), envs::Pendulum::termination());
     first.set_checkpointing(1000000, [&] { io::save_checkpoint(path, first); },
@@ -443,8 +443,6 @@ TEST(BehaviorCloning, PipelineVariantTrainsTheActorOnlyAndResumesBitwise) {
   resumed.train_policy();
   EXPECT_EQ(resumed.sac().actor().net().params(), full.sac().actor().net().params());
   EXPECT_EQ(resumed.report().eval_scores, full.report().eval_scores);
-  std::filesystem::remove(path);
-  std::filesystem::remove(path + ".prev");
 }
 
 namespace {
@@ -507,8 +505,8 @@ TEST(Policy, PolicyFileActsOnRawObservationsThroughTheTrainingNormaliser) {
   run.train_policy();
   ASSERT_NE(run.policy_normalizer(), nullptr);
 
-  const std::string path = (std::filesystem::temp_directory_path() /
-                            ("sdv_policy_" + std::to_string(::getpid()) + ".bin")).string();
+  const sdv::tests::TempDir dir("sdv");
+  const std::string path = dir.file("policy.bin");
   algo::save_policy(path, algo::Policy(run.sac().actor(), run.policy_normalizer()));
   const algo::Policy loaded = algo::load_policy(path);
   EXPECT_EQ(loaded.states.mean(), run.policy_normalizer()->mean());
@@ -538,7 +536,6 @@ TEST(Policy, PolicyFileActsOnRawObservationsThroughTheTrainingNormaliser) {
   const std::string m = error_message<IoError>([&] { algo::load_policy(path); }, "accepted models.bin");
   EXPECT_NE(m.find("sdv_policy"), std::string::npos) << m;
   EXPECT_NE(m.find(path), std::string::npos) << m;
-  std::remove(path.c_str());
 }
 
 // --- divergence: detected where it arises, never checkpointed ----------------------------------
@@ -590,7 +587,8 @@ TEST(Divergence, NoCheckpointHoldsNaNAndTheLastGoodOneSurvives) {
   const auto cfg = bad_input::tiny_config(1);
   bad_input::TinyPipeline run(cfg, d, envs::Pendulum(), envs::Pendulum::termination());
   run.train_models();
-  const std::string path = (std::filesystem::temp_directory_path() / "sdv_test_divergence.bin").string();
+  const sdv::tests::TempDir dir("sdv");
+  const std::string path = dir.file("divergence.bin");
   io::save_checkpoint(path, run);
   const auto good_size = std::filesystem::file_size(path);
   // Each network the checkpoint holds, poisoned in turn: the save refuses, naming it, and the
@@ -617,8 +615,6 @@ TEST(Divergence, NoCheckpointHoldsNaNAndTheLastGoodOneSurvives) {
   EXPECT_EQ(std::filesystem::file_size(path), good_size);
   bad_input::TinyPipeline back(cfg, d, envs::Pendulum(), envs::Pendulum::termination());
   EXPECT_NO_THROW(io::load_checkpoint(path, back));
-  std::filesystem::remove(path);
-  std::filesystem::remove(path + ".prev");
 }
 
 TEST(Divergence, NonFiniteSacLossStopsPolicyTrainingNamingEpochAndStep) {
@@ -668,9 +664,8 @@ namespace {
 /// epoch the last checkpoint holds (checked to load and to be finite).
 std::pair<std::string, std::int64_t> diverge_keeping_checkpoints(const algo::SdvConfig& cfg, const data::Dataset& d,
                                                                  const std::string& name) {
-  const std::string path = (std::filesystem::temp_directory_path() / name).string();
-  std::filesystem::remove(path);
-  std::filesystem::remove(path + ".prev");
+  const sdv::tests::TempDir dir("sdv");
+  const std::string path = dir.file(name);
   bad_input::TinyPipeline run(cfg, d, envs::Pendulum(), envs::Pendulum::termination());
   run.set_checkpointing(cfg.steps_per_epoch, [&] { io::save_checkpoint(path, run); });
   run.train_models();
@@ -678,8 +673,6 @@ std::pair<std::string, std::int64_t> diverge_keeping_checkpoints(const algo::Sdv
   bad_input::TinyPipeline back(cfg, d, envs::Pendulum(), envs::Pendulum::termination());
   io::load_checkpoint(path, back);
   const std::int64_t epoch = back.epochs_done();
-  std::filesystem::remove(path);
-  std::filesystem::remove(path + ".prev");
   return {msg, epoch};
 }
 }  // namespace
@@ -755,7 +748,8 @@ TEST(Phase1Stopping, PipelineEndsPhaseOneEarlyRestoresTheBestModelsAndResumes) {
   EXPECT_TRUE(run.phase1_done());
   EXPECT_TRUE(run.phase1_stopped_early());
   EXPECT_EQ(run.report().phase1_steps, 6);  // rows at 2, 4, 6: the third has a row 4 steps back
-  const std::string path = (std::filesystem::temp_directory_path() / "sdv_test_phase1_stop.bin").string();
+  const sdv::tests::TempDir dir("sdv");
+  const std::string path = dir.file("phase1_stop.bin");
   io::save_checkpoint(path, run);
   bad_input::TinyPipeline back(cfg, d, envs::Pendulum(), envs::Pendulum::termination());
   io::load_checkpoint(path, back);
@@ -765,8 +759,6 @@ TEST(Phase1Stopping, PipelineEndsPhaseOneEarlyRestoresTheBestModelsAndResumes) {
   run.train_policy();
   back.train_policy();
   EXPECT_EQ(run.report().eval_scores, back.report().eval_scores);
-  std::filesystem::remove(path);
-  std::filesystem::remove(path + ".prev");
 
   // T and g tracked on a holdout, never stalling long enough to stop: at the end of the budget
   // each model holds its best parameters.
@@ -824,9 +816,8 @@ TEST(DivergenceGuard, CriticsAboveTheBoundStopTheRunNamingQEpochAndBoundAndKeepT
   // The first SAC step sees a mean Q near 1e4 and stops the run; the last checkpoint is phase 1's.
   const auto d = bad_input::tiny_pendulum_data(64);
   const auto cfg = bad_input::tiny_config(8);
-  const std::string path = (std::filesystem::temp_directory_path() / "sdv_test_q_runaway.bin").string();
-  std::filesystem::remove(path);
-  std::filesystem::remove(path + ".prev");
+  const sdv::tests::TempDir dir("sdv");
+  const std::string path = dir.file("q_runaway.bin");
   bad_input::TinyPipeline run(cfg, d, envs::Pendulum(), envs::Pendulum::termination());
   run.set_checkpointing(cfg.steps_per_epoch, [&] { io::save_checkpoint(path, run); });
   run.train_models();
@@ -840,8 +831,6 @@ TEST(DivergenceGuard, CriticsAboveTheBoundStopTheRunNamingQEpochAndBoundAndKeepT
   io::load_checkpoint(path, back);
   EXPECT_TRUE(back.phase1_done());
   EXPECT_EQ(back.epochs_done(), 0);
-  std::filesystem::remove(path);
-  std::filesystem::remove(path + ".prev");
 }
 
 namespace {
@@ -1007,8 +996,8 @@ TEST(SdvPipeline, ARunStartedFromAFitKeepsItsPhase1DiagnosticsAcrossAResume) {
   auto cfg = bad_input::tiny_config(5);
   cfg.model_steps = 40;
   cfg.epochs = 3;
-  const auto tmp = std::filesystem::temp_directory_path();
-  const std::string fit = (tmp / "sdv_test_fit_diag.fit").string(), ckpt = (tmp / "sdv_test_fit_diag.ckpt").string();
+  const sdv::tests::TempDir dir("sdv");
+  const std::string fit = dir.file("fit_diag.fit"), ckpt = dir.file("fit_diag.ckpt");
   bad_input::TinyPipeline fitted(cfg, d, envs::Pendulum(), envs::Pendulum::termination());
   fitted.train_models();
   io::save_fit(fit, fitted);
@@ -1031,7 +1020,7 @@ TEST(SdvPipeline, ARunStartedFromAFitKeepsItsPhase1DiagnosticsAcrossAResume) {
   bad_input::TinyPipeline untrained(cfg, d, envs::Pendulum(), envs::Pendulum::termination());
   EXPECT_NE(untrained.phase1_diagnostics().v_mean, want.v_mean);
   // A fit written by the resumed run carries the same diagnostics (sdv_train rewrites fit.bin).
-  const std::string refit = (tmp / "sdv_test_fit_diag_2.fit").string();
+  const std::string refit = dir.file("fit_diag_2.fit");
   bad_input::TinyPipeline again(cfg, d, envs::Pendulum(), envs::Pendulum::termination());
   io::load_checkpoint(ckpt, again);
   io::save_fit(refit, again);
@@ -1039,5 +1028,4 @@ TEST(SdvPipeline, ARunStartedFromAFitKeepsItsPhase1DiagnosticsAcrossAResume) {
   io::load_fit(refit, from_refit);
   const auto refit_got = algo::diagnostic_values(from_refit.phase1_diagnostics());
   for (std::size_t i = 0; i < refit_got.size(); ++i) EXPECT_EQ(refit_got[i], expected[i]) << "diagnostic " << i;
-  for (const auto& p : {fit, ckpt, ckpt + ".prev", refit}) std::filesystem::remove(p);
 }

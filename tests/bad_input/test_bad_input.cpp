@@ -17,6 +17,8 @@
 #include <sdv/nn/parameter_file.hpp>
 #include <sdv/rl/tanh_gaussian_actor.hpp>
 
+#include "../temp_dir.hpp"
+
 #include <gtest/gtest.h>
 
 #include <chrono>
@@ -44,28 +46,16 @@ class CountPrinter : public ::testing::Environment {
 };
 const auto* const kPrinter = ::testing::AddGlobalTestEnvironment(new CountPrinter);
 
-class TempDir {
- public:
-  // tmpfs where there is one: the campaign writes tens of thousands of small files.
-  static fs::path base() {
-    std::error_code ec;
-    if (fs::is_directory("/dev/shm", ec) && ::access("/dev/shm", W_OK) == 0) return "/dev/shm";
-    return fs::temp_directory_path();
-  }
-  explicit TempDir(const std::string& tag)
-      : path_(base() / ("sdv_bad_input_" + tag + "_" + std::to_string(::getpid()))) {
-    fs::remove_all(path_);
-    fs::create_directories(path_);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  std::string file(const std::string& name) const { return (path_ / name).string(); }
-  std::string str() const { return path_.string(); }
+// tmpfs where there is one: the campaign writes tens of thousands of small files.
+fs::path scratch_base() {
+  std::error_code ec;
+  if (fs::is_directory("/dev/shm", ec) && ::access("/dev/shm", W_OK) == 0) return "/dev/shm";
+  return fs::temp_directory_path();
+}
 
- private:
-  fs::path path_;
+class TempDir : public sdv::tests::TempDir {
+ public:
+  explicit TempDir(const std::string& tag) : sdv::tests::TempDir("bad_input_" + tag, scratch_base()) {}
 };
 
 /// Runs `load` and requires an IoError whose message contains `path` and `expect`. Returns the
