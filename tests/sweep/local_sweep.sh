@@ -268,6 +268,11 @@ rc=0; wait "$pid" || rc=$?
   [ ! -f "lost_archive/runs/pendulum-medium-replay/sdv/s0/seed0/report.json" ] ||
   { cat archive1.log; fail "lost machine: the unfinished run's fit was not archived"; }
 grep -q "archived 0 finished run(s) and 1 phase-1 fit(s)" archive1.log || { cat archive1.log; fail "archive count"; }
+# Archived files have the umask's mode (0644 under the usual 022), not a temporary file's 0600.
+want_mode=$(printf '%o' $(( 0666 & ~$(umask) )))
+for f in lost_archive/runs/pendulum-medium-replay/sdv/s0/args.txt lost_archive/runs/pendulum-medium-replay/sdv/s0/seed0/config.json; do
+  [ "$(stat -c %a "$f")" = "$want_mode" ] || fail "archive: $f has mode $(stat -c %a "$f"), expected $want_mode (umask $(umask))"
+done
 # The unfinished run's evaluations so far: a partial row of the table, apart from the scores.
 "$py" "$tool" collect --out lost_archive > /dev/null
 grep -q "^Unfinished runs (partial" lost_archive/results.md &&
