@@ -16,7 +16,7 @@ namespace sdv::tests {
 
 class TempDir {
  public:
-  explicit TempDir(const std::string& tag = "test",
+  explicit TempDir(const std::string& tag,
                    const std::filesystem::path& base = std::filesystem::temp_directory_path())
       : path_(unique_path(base, tag)) {
     std::error_code ec;  // a directory left by a killed process that had the same id
@@ -32,7 +32,6 @@ class TempDir {
 
   /// The path of `name` inside the directory (the file is not created).
   std::string file(const std::string& name) const { return (path_ / name).string(); }
-  const std::filesystem::path& path() const { return path_; }
   std::string str() const { return path_.string(); }
 
  private:

@@ -83,6 +83,42 @@ TEST(Checks, ShapeAndFinite) {
   }
 }
 
+// The scratch-directory helper the file-writing tests rely on: if it leaked or shared paths, those
+// tests would pass on one run and collide on the next (or with a second clone's `ctest -j`).
+TEST(TempDir, RemovedOnScopeExitEarlyReturnAndThrowAndUnique) {
+  namespace fs = std::filesystem;
+  std::string kept;
+  {
+    const sdv::tests::TempDir a("core"), b("core");
+    EXPECT_NE(a.str(), b.str());
+    EXPECT_TRUE(fs::is_directory(a.str()));
+    EXPECT_EQ(fs::path(a.file("x.bin")).parent_path(), fs::path(a.str()));
+    fs::create_directories(a.file("sub"));
+    write_file_atomically(a.file("sub/x.bin"), std::string("12"));
+    kept = a.str();
+  }
+  EXPECT_FALSE(fs::exists(kept));
+
+  const auto early_return = [&](bool stop) {
+    const sdv::tests::TempDir d("core");
+    kept = d.str();
+    write_file_atomically(d.file("y.bin"), std::string("3"));
+    if (stop) return 1;
+    return 0;
+  };
+  EXPECT_EQ(early_return(true), 1);
+  EXPECT_FALSE(fs::exists(kept));
+
+  try {
+    const sdv::tests::TempDir d("core");
+    kept = d.str();
+    write_file_atomically(d.file("z.bin"), std::string("4"));
+    throw InvalidArgument("a test failure", "TempDir test");
+  } catch (const InvalidArgument&) {
+  }
+  EXPECT_FALSE(fs::exists(kept));
+}
+
 TEST(BinaryIo, RoundTripAndTruncation) {
   const sdv::tests::TempDir dir("core");
   const std::string path = dir.file("bin_test.bin");
