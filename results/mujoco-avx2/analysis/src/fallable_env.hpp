@@ -4,7 +4,10 @@
 // argv[1] (hopper or walker2d: the tasks whose episodes can end in a fall) and turns errors into
 // a message and exit code 2.
 #include <sdv/algo/policy.hpp>
+#include <sdv/algo/sdv.hpp>
+#include <sdv/data/d4rl_hdf5.hpp>
 #include <sdv/envs/mujoco.hpp>
+#include <sdv/nn/parameter_file.hpp>
 
 #include <cstdio>
 #include <exception>
@@ -34,6 +37,29 @@ RealEpisode real_episode(Env& env, const sdv::algo::Policy& policy, sdv::rl::Tan
   }
   return ep;
 }
+
+/// What model_at_falls and rollout_reach read from argv[2..5] = PRESET MODELS POLICY DATASET: the
+/// preset's config (lambda, the models' shapes), the phase-1 models file, the policy, the dataset.
+struct PresetRun {
+  sdv::algo::SdvConfig cfg;
+  sdv::algo::SdvModels<float> models;
+  sdv::algo::Policy policy;
+  sdv::data::Dataset data;
+
+  PresetRun(sdv::Index obs_dim, sdv::Index act_dim, char** argv)
+      : cfg(sdv::algo::make_config(obs_dim, act_dim, argv[2])),
+        models(load_models(cfg, obs_dim, argv[3])),
+        policy(sdv::algo::load_policy(argv[4])),
+        data(sdv::data::load_d4rl_hdf5(argv[5])) {}
+
+ private:
+  static sdv::algo::SdvModels<float> load_models(const sdv::algo::SdvConfig& cfg, sdv::Index obs_dim, const char* path) {
+    sdv::Rng init(0);
+    sdv::algo::SdvModels<float> m(cfg.models, sdv::data::Normalizer<float>(obs_dim), init);
+    sdv::nn::load_parameters(path, m, "sdv_models");
+    return m;
+  }
+};
 
 template <class F>
 int with_fallable_env(const char* tool, const char* usage, int argc, char** argv, int want, F&& run) {

@@ -115,14 +115,13 @@ int run(char** argv) {
     Env env;
     const Index O = env.obs_dim(), A = env.act_dim();
     const auto term = env.termination();
-    algo::SdvConfig cfg = algo::make_config(O, A, argv[2]);
-    Rng init(0);
-    algo::SdvModels<float> m(cfg.models, data::Normalizer<float>(O), init);
-    nn::load_parameters(argv[3], m, "sdv_models");
+    const PresetRun in(O, A, argv);
+    const algo::SdvConfig& cfg = in.cfg;
+    const algo::SdvModels<float>& m = in.models;
     require(!m.cfg.predict_delta, "this scratch analysis reads T as predicting s' itself", "model_at_falls",
             "predict_delta false", "true");
-    const algo::Policy policy = algo::load_policy(argv[4]);
-    const data::Dataset d = data::load_d4rl_hdf5(argv[5]);
+    const algo::Policy& policy = in.policy;
+    const data::Dataset& d = in.data;
     const int episodes = std::atoi(argv[6]);
     Rng rng(std::strtoull(argv[7], nullptr, 10));
 

@@ -12,11 +12,6 @@
 // branches whose pitch (obs[1]) is at or below LEAN, and the model's mean penalty and shaped reward.
 //   rollout_reach ENV PRESET MODELS POLICY DATASET H STARTS LEAN SEED
 #include <sdv/algo/learned_mdp.hpp>
-#include <sdv/algo/policy.hpp>
-#include <sdv/algo/sdv.hpp>
-#include <sdv/data/d4rl_hdf5.hpp>
-#include <sdv/envs/mujoco.hpp>
-#include <sdv/nn/parameter_file.hpp>
 
 #include "fallable_env.hpp"
 
@@ -52,12 +47,11 @@ int run(char** argv) {
   Env env;
   const Index O = env.obs_dim(), A = env.act_dim();
   const auto term = env.termination();
-  algo::SdvConfig cfg = algo::make_config(O, A, argv[2]);
-  Rng init(0);
-  algo::SdvModels<float> m(cfg.models, data::Normalizer<float>(O), init);
-  nn::load_parameters(argv[3], m, "sdv_models");
-  const algo::Policy policy = algo::load_policy(argv[4]);
-  const data::Dataset d = data::load_d4rl_hdf5(argv[5]);
+  const PresetRun in(O, A, argv);
+  const algo::SdvConfig& cfg = in.cfg;
+  const algo::SdvModels<float>& m = in.models;
+  const algo::Policy& policy = in.policy;
+  const data::Dataset& d = in.data;
   const int H = std::atoi(argv[6]);
   const Index starts = std::atol(argv[7]);
   const double lean = std::atof(argv[8]);
