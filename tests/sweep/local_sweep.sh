@@ -266,6 +266,14 @@ for bad in "sdv-b:sdv|alpha 0, sdv with alpha 10" "sdv-n:sdv-b|list sdv-b before
     fail "models-from = ${bad%%|*}: exit $rc, $(cat err.txt)"
 done
 echo "models-from: SDV-b ran on SDV-n's models (phase 1 skipped); bad pairs refused: $(head -n 1 err.txt)"
+# Unfinished, a run on another run's models has no fit of its own to archive; its evaluations so
+# far are archived all the same (collect's partial rows), as a run past its own phase 1 has them.
+rm shared/runs/pendulum-medium-replay/sdv-b/s0/seed0/report.json
+"$py" "$tool" archive shared.sweep --out shared --to shared_archive > archive_shared.log
+[ -s shared_archive/runs/pendulum-medium-replay/sdv-b/s0/seed0/policy.csv ] &&
+  [ ! -f shared_archive/runs/pendulum-medium-replay/sdv-b/s0/seed0/report.json ] &&
+  grep -q "(0 not past phase 1)" archive_shared.log ||
+  { cat archive_shared.log; fail "archive: an unfinished run on given models lost its evaluations so far"; }
 
 # A lost machine (its run directories gone with it): the sweep's archive keeps each finished run
 # and the phase-1 fit of each run past phase 1, so nothing archived is done again. A run stopped
