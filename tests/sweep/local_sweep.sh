@@ -108,6 +108,17 @@ variant_line = re.search(r"--variant VALUE +(.*)", help_text).group(1)
 for v in t.VARIANTS:
     assert re.search(r"(^|\| )" + re.escape(v) + r"( |$)", variant_line), v
 print(f"tool lists match sdv_train --help: {len(ours)} flags, {len(t.TASKS)} tasks, {len(t.VARIANTS)} variants")
+# Runs at settings other than the paper's Table 4 say so beside the paper's figure; SDV-n's
+# lambda = 0 is its definition, not a departure.
+assert set(t.TABLE4) == {x for x in t.TASKS if not x.startswith("pendulum")}, sorted(t.TABLE4)
+walker = {"f": 0.8, "lambda": 1, "k": 1}
+assert t.off_paper_settings("walker2d-medium", "sdv", [walker, walker]) == ""
+got = t.off_paper_settings("walker2d-medium", "sdv", [walker, dict(walker, k=5)])
+assert got == "the paper's at k=1, f=0.8, lambda=1; these runs: k=1/5", got
+assert t.off_paper_settings("walker2d-medium", "sdv-n", [dict(walker, **{"lambda": 0})]) == ""
+assert t.off_paper_settings("hopper-medium", "sdv-b", [{"f": 0.5, "lambda": 5, "k": 1}]).endswith("these runs: f=0.5")
+assert t.off_paper_settings("walker2d-medium", "bc", [{}]) == ""
+print("runs off Table 4's settings are marked beside the paper's figure")
 EOF
 
 # 2. The reference: one uninterrupted `local` run.
