@@ -277,6 +277,23 @@ for bad in "sdv-b:sdv|alpha 0, sdv with alpha 10" "sdv-n:sdv-b|list sdv-b before
     fail "models-from = ${bad%%|*}: exit $rc, $(cat err.txt)"
 done
 echo "models-from: SDV-b ran on SDV-n's models (phase 1 skipped); bad pairs refused: $(head -n 1 err.txt)"
+# override models with {task} and {seed}: a k sweep from the reference's phase-1 fits, each run
+# on its own seed's fit; any other brace is refused, naming the line.
+sweep_text fits-test < /dev/null | sed -e 's/^variants = .*/variants = sdv/' -e 's/^override k = 3/override k = 2/' \
+  -e 's/^budget epochs = 20/budget epochs = 2/' -e 's/^datasets = generate/datasets = partial_ds/' > fits.sweep
+echo 'override models = ref/runs/{task}/sdv/s{seed}/seed{seed}/fit.bin' >> fits.sweep
+"$py" "$tool" local fits.sweep --out fits -j 2 > fits.log 2>&1 || { cat fits.log; fail "override models with {task}/{seed}"; }
+for seed in 0 1; do
+  fit="$work/ref/runs/pendulum-medium-replay/sdv/s$seed/seed$seed/fit.bin"
+  grep -qF "seed $seed starts from the models in $fit (phase 1 skipped)" fits/runs/pendulum-medium-replay/sdv/s$seed/run.log &&
+    [ -f fits/runs/pendulum-medium-replay/sdv/s$seed/seed$seed/report.json ] ||
+    { cat fits/runs/pendulum-medium-replay/sdv/s$seed/run.log; fail "override models: seed $seed did not start from its own fit"; }
+done
+sed 's/{seed}/{sed}/g' fits.sweep > bad_fits.sweep
+rc=0; "$py" "$tool" manifest bad_fits.sweep > /dev/null 2> err.txt || rc=$?
+[ "$rc" -eq 2 ] && grep -q "bad_fits.sweep:21: override models: .*only {task} and {seed} are replaced" err.txt ||
+  fail "override models with {sed}: exit $rc, $(cat err.txt)"
+echo "override models: {task} and {seed} filled in per run; others refused: $(head -n 1 err.txt)"
 # Unfinished, a run on another run's models has no fit of its own to archive; its evaluations so
 # far are archived all the same (collect's partial rows), as a run past its own phase 1 has them.
 rm shared/runs/pendulum-medium-replay/sdv-b/s0/seed0/report.json
