@@ -128,6 +128,15 @@ start=$SECONDS
 total=$((SECONDS - start))
 say "reference sweep: ${total}s"
 [ "$(find ref/runs -path '*/seed*/report.json' | wc -l)" -eq 4 ] || fail "reference: not 4 report.json"
+# The diagnostics per run, against the run's own logs: epochs, phase 1's last models.csv row, and
+# SAC's temperature over the (here all 20) last epochs, computed apart with awk.
+sd=ref/runs/pendulum-medium-replay/sdv/s0/seed0
+alpha=$(awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) if ($i == "alpha") c = i; next } { s += $c; n++ } END { printf "%.3f", s / n }' "$sd/policy.csv")
+v=$(awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) if ($i == "diag_v_mean") c = i; next } $c != "" { x = $c } END { printf "%.1f", x }' "$sd/models.csv")
+grep -q "^Diagnostics per run" ref/results.md &&
+  grep -Eq "^\| pendulum-medium-replay \| SDV \| – \| 0 \| 20 \| [-0-9]+ \| 1000 steps; V $v; .* \| α $alpha; Q " ref/results.md &&
+  grep -Eq "^\| pendulum-medium-replay \| SDV-n \| – \| 1 \| 20 \| [-0-9]+ \| 1000 steps; no values \(α = 0\); T RMS " ref/results.md ||
+  { cat ref/results.md; fail "diagnostics per run (expected V $v, α $alpha)"; }
 
 # 3. The same sweep, interrupted at random moments; each time the same command again.
 rand_delay() { awk -v t="$total" -v s="$RANDOM" -v lo="$1" -v hi="$2" 'BEGIN { srand(s); printf "%.1f", t * (lo + rand() * (hi - lo)) }'; }
