@@ -23,6 +23,12 @@ py=/usr/bin/python3
 t0=$SECONDS
 say() { echo "[$((SECONDS - t0))s] $*"; }
 fail() { echo "FAIL: $*"; exit 1; }
+# Two results.md of the same runs are the same but for the runs' wall times (hours per phase, the
+# diagnostics table's last column), which no rerun repeats.
+same_table() {
+  cmp <(sed -E 's/\| [0-9]+\.[0-9] \+ [0-9]+\.[0-9] \|$/| (hours) |/' "$1") \
+      <(sed -E 's/\| [0-9]+\.[0-9] \+ [0-9]+\.[0-9] \|$/| (hours) |/' "$2")
+}
 rm -rf "$work"
 mkdir -p "$work"
 cd "$work"
@@ -135,7 +141,7 @@ alpha=$(awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) if ($i == "alpha") c = i; n
 v=$(awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) if ($i == "diag_v_mean") c = i; next } $c != "" { x = $c } END { printf "%.1f", x }' "$sd/models.csv")
 grep -q "^Diagnostics per run" ref/results.md &&
   grep -Eq "^\| pendulum-medium-replay \| SDV \| – \| 0 \| 20 \| [-0-9]+ \| 1000 steps; V $v; .* \| α $alpha; Q " ref/results.md &&
-  grep -Eq "^\| pendulum-medium-replay \| SDV-n \| – \| 1 \| 20 \| [-0-9]+ \| 1000 steps; no values \(α = 0\); T RMS " ref/results.md ||
+  grep -Eq "^\| pendulum-medium-replay \| SDV-n \| – \| 1 \| 20 \| [-0-9]+ \| 1000 steps; no values \(α = 0\); T RMS .* \| [0-9]+\.[0-9] \+ [0-9]+\.[0-9] \|$" ref/results.md ||
   { cat ref/results.md; fail "diagnostics per run (expected V $v, α $alpha)"; }
 
 # 3. The same sweep, interrupted at random moments; each time the same command again.
@@ -204,7 +210,7 @@ interrupts=$(cat cut/runs/*/*/*/run.log | grep -c "interrupted: checkpoint" || t
 resumes=$(cat cut/runs/*/*/*/run.log | grep -c "resumed from" || true)
 say "interrupted sweep done: $interrupts checkpoints on SIGTERM, $resumes resumes"
 [ "$resumes" -ge 1 ] || fail "no run was ever resumed: the kills missed the runs"
-cmp ref/results.md cut/results.md || fail "results.md differs"
+same_table ref/results.md cut/results.md || fail "results.md differs"
 grep -q "^  - pendulum-medium-replay: fnv1a64:[0-9a-f]\{16\} (SDV s0, " ref/results.md ||
   { cat ref/results.md; fail "results.md does not name the runs' dataset checksum"; }
 # ... and the program that ran them: its --version (the commit that built it) and checksum, which
@@ -399,7 +405,7 @@ rc=0; "$py" "$tool" local longer.sweep --out cut > /dev/null 2> err.txt || rc=$?
 [ "$rc" -eq 2 ] && grep -q -- "--epochs: the run directory has 20, this sweep has 21" err.txt ||
   fail "other settings: exit $rc, $(cat err.txt)"
 echo "other settings: $(head -n 1 err.txt)"
-cmp ref/results.md cut/results.md  # nothing was touched
+same_table ref/results.md cut/results.md  # nothing was touched
 
 # 4a. SIGTERM while a worker waits for a run another process holds: the tool exits at once (130).
 mkdir -p locked/runs/pendulum-medium-replay/sdv/s0

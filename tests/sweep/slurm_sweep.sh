@@ -207,8 +207,11 @@ for r in sdv/s0 sdv/s1 sdv-n/s0 sdv-n/s1; do
 done
 echo "slurm runs (2 preempted and resumed) bitwise identical to the local runs"
 cmp "$out/results.csv" "$work/ref/results.csv"
-cmp "$out/results.md" "$work/ref/results.md"
-rows=$(grep -c '^| pendulum-medium-replay | ' "$out/results.md")
+# The same table but for the runs' wall times (the diagnostics' last column), which no rerun repeats.
+hours_out() { sed -E 's/\| [0-9]+\.[0-9] \+ [0-9]+\.[0-9] \|$/| (hours) |/' "$1"; }
+cmp <(hours_out "$out/results.md") <(hours_out "$work/ref/results.md")
+# The score table's rows (the diagnostics table below it has a row per run).
+rows=$(awk '/^\| task \| variant \| settings \| seeds \| score /{t=1; next} t && /^$/{t=0} t && /^\| pendulum-medium-replay \| /{n++} END{print n+0}' "$out/results.md")
 [ "$rows" -eq 2 ] || { echo "expected 2 table rows, got $rows"; cat "$out/results.md"; exit 1; }
 grep -q '^| pendulum-medium-replay | SDV | – | 2 | ' "$out/results.md"
 grep -q '^| pendulum-medium-replay | SDV-n | – | 2 | ' "$out/results.md"
