@@ -92,8 +92,8 @@ echo "submit without sbatch: $(cat err.txt)"
 
 # The tool's lists against the program's own help.
 "$bin/sdv_train" --help > help.txt
-"$py" - "$tool" help.txt <<'EOF'
-import importlib.machinery, importlib.util, re, sys
+"$py" - "$tool" help.txt "$bin/sdv_train" <<'EOF'
+import importlib.machinery, importlib.util, re, subprocess, sys
 sys.dont_write_bytecode = True  # no __pycache__ in the source tree
 loader = importlib.machinery.SourceFileLoader("sdv_sweep", sys.argv[1])
 spec = importlib.util.spec_from_loader("sdv_sweep", loader)
@@ -117,6 +117,14 @@ print(f"tool lists match sdv_train --help: {len(ours)} flags, {len(t.TASKS)} tas
 # Runs at settings other than the paper's Table 4 say so beside the paper's figure; SDV-n's
 # lambda = 0 is its definition, not a departure.
 assert set(t.TABLE4) == {x for x in t.TASKS if not x.startswith("pendulum")}, sorted(t.TABLE4)
+# ... and its values are the program's presets: `--preset TASK --help` shows the f, lambda and k
+# that run under it (algo::task_presets()), so the tool's copy cannot drift from the program.
+for task, paper in t.TABLE4.items():
+    shown = subprocess.run([sys.argv[3], "--preset", task, "--help"], capture_output=True, text=True, check=True).stdout
+    for key, value in paper.items():
+        m = re.search(r"^  --" + re.escape(key) + r" VALUE .*\(default: ([^)]*)\)$", shown, re.M)
+        assert m and abs(float(m.group(1)) - value) < 1e-12, (task, key, value, m and m.group(1))
+print(f"Table 4's settings match sdv_train's presets for {len(t.TABLE4)} tasks")
 walker = {"f": 0.8, "lambda": 1, "k": 1}
 assert t.off_paper_settings("walker2d-medium", "sdv", [walker, walker]) == ""
 got = t.off_paper_settings("walker2d-medium", "sdv", [walker, dict(walker, k=5)])
