@@ -133,6 +133,19 @@ assert t.off_paper_settings("walker2d-medium", "sdv-n", [dict(walker, **{"lambda
 assert t.off_paper_settings("hopper-medium", "sdv-b", [{"f": 0.5, "lambda": 5, "k": 1}]).endswith("these runs: f=0.5")
 assert t.off_paper_settings("walker2d-medium", "bc", [{}]) == ""
 print("runs off Table 4's settings are marked beside the paper's figure")
+# A run started again on another machine (e.g. a restored fit made elsewhere) names it in its
+# marker, once, beside the machine that started it.
+import json, os, tempfile
+with tempfile.TemporaryDirectory() as out:
+    os.makedirs(os.path.join(out, "r"))
+    marker = os.path.join(out, "r", t.MARKER)
+    json.dump({"sweep": "x", "machine": "another CPU", "binaries": [t.binary(os.path.dirname(sys.argv[3]))]}, open(marker, "w"))
+    doc, run = {"out": out, "bin": os.path.dirname(sys.argv[3])}, {"dir": "r"}
+    t.note_binary(doc, run)
+    t.note_binary(doc, run)
+    m = json.load(open(marker))
+    assert m["later_machines"] == [t.machine()] and len(m["binaries"]) == 1, m
+print("a run resumed on another machine names it in its marker")
 EOF
 
 # 2. The reference: one uninterrupted `local` run.
