@@ -12,6 +12,7 @@
 #include <sdv/io/cli.hpp>
 #include <sdv/io/compute_flags.hpp>
 #include <sdv/io/checkpoint.hpp>
+#include <sdv/io/deferred_signals.hpp>
 #include <sdv/io/csv_logger.hpp>
 #include <sdv/io/json.hpp>
 #include <sdv/io/progress.hpp>
@@ -20,7 +21,6 @@
 #include "build_info.hpp"
 #include "wait_policy.hpp"
 
-#include <atomic>
 #include <algorithm>
 #include <chrono>
 #include <csignal>
@@ -38,10 +38,6 @@ using namespace sdv;
 namespace fs = std::filesystem;
 
 namespace {
-
-// Set by SIGINT/SIGTERM; training polls it, saves a checkpoint and exits cleanly.
-std::atomic<bool> g_stop_requested{false};
-extern "C" void request_stop(int) { g_stop_requested = true; }
 
 /// Exit code of a run interrupted by a signal (after its checkpoint was written).
 constexpr int kInterrupted = 130;
@@ -306,7 +302,11 @@ std::string config_json(const algo::SdvConfig& c, const std::string& preset, con
 }
 
 template <envs::Environment Env, class Term>
-int train(const io::Cli& cli, Env env, Term term, bool resuming, const std::vector<std::string>& args) {
+int train(const io::Cli& cli, Env env, Term term, bool resuming, const std::vector<std::string>& args,
+          io::DeferredSignals& signals) {
+  // SIGINT or SIGTERM asks for a stop: training polls for it, saves a checkpoint and exits cleanly.
+  // The signals are blocked and taken here, never handled (io/deferred_signals.hpp says why).
+  bool stop_requested = false;
   const auto t0 = std::chrono::steady_clock::now();
   auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
   // Everything that can be wrong with the input is checked before any training starts.
@@ -426,7 +426,7 @@ int train(const io::Cli& cli, Env env, Term term, bool resuming, const std::vect
     run.set_checkpointing(ckpt_every, [&] {
       io::save_checkpoint(ckpt, run);
       last_good = ckpt;
-    }, [] { return g_stop_requested.load(); });
+    }, [&] { return stop_requested = stop_requested || signals.take() != 0; });
     bool resumed = false;
     if (resuming && (fs::exists(ckpt) || fs::exists(ckpt + ".prev"))) {
       last_good = io::load_checkpoint_or_previous(ckpt, run);
@@ -687,14 +687,14 @@ int main(int argc, char** argv) {
         throw InvalidArgument("args.txt names another output directory", saved.string(), dir.string(), cli.str("out"));
       resuming = true;
     }
-    std::signal(SIGINT, request_stop);
-    std::signal(SIGTERM, request_stop);
+    // Before any thread starts (OpenMP's pool, the progress ticker), so that all inherit the mask.
+    io::DeferredSignals signals({SIGINT, SIGTERM});
     const int threads = static_cast<int>(cli.integer("threads", 1, 256));
 #if defined(_OPENMP)
     omp_set_num_threads(threads);
 #else
     (void)threads;
 #endif
-    return envs::with_builtin_environment(cli.str("env"), [&](auto env, auto term) { return train(cli, env, term, resuming, args); });
+    return envs::with_builtin_environment(cli.str("env"), [&](auto env, auto term) { return train(cli, env, term, resuming, args, signals); });
   });
 }

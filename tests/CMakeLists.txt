@@ -19,6 +19,17 @@ if(NOT SDV_SANITIZE)
   set_target_properties(sdv_test_alloc_count PROPERTIES ENABLE_EXPORTS ON)  # readable SDV_ALLOC_TRACE stacks
 endif()
 sdv_test(sdv_test_data test_envs_data.cpp)
+# Signals while oneDNN computes: held back by io::DeferredSignals, handled between products, never
+# during one. ONEDNN_MAX_CPU_ISA=AVX2 makes oneDNN pick its gemm:jit kernels, whatever this CPU
+# has: those under a running handler corrupt the heap (oneDNN issue #4845; `sdv_signal_stress --raw`).
+if(SDV_DNNL_FOUND)
+  find_package(Threads REQUIRED)
+  add_executable(sdv_signal_stress signals/signal_stress.cpp)
+  target_link_libraries(sdv_signal_stress PRIVATE sdv_project_options Threads::Threads)
+  add_test(NAME signals_during_onednn COMMAND sdv_signal_stress 3)
+  set_tests_properties(signals_during_onednn PROPERTIES TIMEOUT 60
+                       ENVIRONMENT "ONEDNN_MAX_CPU_ISA=AVX2;OMP_NUM_THREADS=1")
+endif()
 # The no-allocation test defines EIGEN_RUNTIME_NO_MALLOC, so it is its own translation unit and
 # executable (the macro changes Eigen's code paths).
 sdv_test(sdv_test_no_malloc test_no_malloc.cpp)

@@ -244,3 +244,84 @@ TEST(CsvLogger, ResumeKeepsRowsUpToTheStepAndPadsThoseOfAnOlderNarrowerLog) {
   t2 << again.rdbuf();
   EXPECT_EQ(t2.str(), "epoch,score,length,falls\n1,10,nan,nan\n");
 }
+
+// ---------------------------------------------------------------------------------------------
+// Signals held back while sdv computes (oneDNN's gemm:jit must never run a handler: the heap
+// breaks; tests/signals/signal_stress.cpp shows it on the real kernels).
+#include <sdv/io/deferred_signals.hpp>
+
+#include <atomic>
+#include <thread>
+
+namespace {
+std::atomic<int> g_usr1_calls{0};
+extern "C" void count_usr1(int) { g_usr1_calls.fetch_add(1); }
+}  // namespace
+
+TEST(DeferredSignals, ATerminationWaitsToBeTakenInThisAndLaterThreads) {
+  ASSERT_FALSE(io::DeferredSignals::blocked_here(SIGTERM));
+  {
+    io::DeferredSignals held;  // SIGINT and SIGTERM
+    EXPECT_TRUE(io::DeferredSignals::blocked_here(SIGTERM));
+    EXPECT_TRUE(io::DeferredSignals::blocked_here(SIGINT));
+    bool in_thread = false;
+    std::thread([&] { in_thread = io::DeferredSignals::blocked_here(SIGTERM); }).join();
+    EXPECT_TRUE(in_thread) << "threads started later inherit the mask";
+    EXPECT_EQ(held.take(), 0);
+    EXPECT_FALSE(held.pending());
+    raise(SIGTERM);  // would end this test program, were it not held back
+    EXPECT_TRUE(held.pending());
+    EXPECT_EQ(held.take(), SIGTERM);
+    EXPECT_FALSE(held.pending());
+    EXPECT_EQ(held.take(), 0);
+  }
+  EXPECT_FALSE(io::DeferredSignals::blocked_here(SIGTERM)) << "the mask is restored";
+}
+
+TEST(DeferredSignals, AHandlerRunsOnlyWhereTheSignalIsLetThrough) {
+  struct sigaction sa {}, old {};
+  sa.sa_handler = count_usr1;
+  sigemptyset(&sa.sa_mask);
+  ASSERT_EQ(sigaction(SIGUSR1, &sa, &old), 0);
+  g_usr1_calls = 0;
+  {
+    io::DeferredSignals held(io::DeferredSignals::AllAsynchronous{});
+    EXPECT_TRUE(io::DeferredSignals::blocked_here(SIGUSR1));
+    EXPECT_TRUE(io::DeferredSignals::blocked_here(SIGINT));
+    EXPECT_FALSE(io::DeferredSignals::blocked_here(SIGSEGV)) << "faults cannot wait";
+    held.deliver();  // nothing pending: no change
+    raise(SIGUSR1);
+    EXPECT_EQ(g_usr1_calls.load(), 0) << "held back";
+    held.deliver();
+    EXPECT_EQ(g_usr1_calls.load(), 1) << "let through by deliver()";
+    EXPECT_TRUE(io::DeferredSignals::blocked_here(SIGUSR1)) << "and held back again";
+    raise(SIGUSR1);
+    EXPECT_EQ(g_usr1_calls.load(), 1);
+  }
+  EXPECT_EQ(g_usr1_calls.load(), 2) << "still pending at the end: delivered as the mask is restored";
+  EXPECT_FALSE(io::DeferredSignals::blocked_here(SIGUSR1));
+  sigaction(SIGUSR1, &old, nullptr);
+}
+
+#if defined(_OPENMP)
+TEST(DeferredSignals, OpenMpThreadsThatExistAreHeldBackToo) {
+  const int saved = omp_get_max_threads();
+  omp_set_num_threads(2);
+  int unblocked = 0;
+#pragma omp parallel reduction(+ : unblocked)
+  unblocked += io::DeferredSignals::blocked_here(SIGUSR2) ? 0 : 1;  // the pool exists now
+  EXPECT_EQ(unblocked, 2);
+  {
+    io::DeferredSignals held({SIGUSR2}, /*openmp_pool=*/true);
+    int blocked = 0, threads = 0;
+#pragma omp parallel reduction(+ : blocked, threads)
+    {
+      blocked += io::DeferredSignals::blocked_here(SIGUSR2) ? 1 : 0;
+      threads += 1;
+    }
+    EXPECT_EQ(threads, 2);
+    EXPECT_EQ(blocked, 2);
+  }
+  omp_set_num_threads(saved);
+}
+#endif

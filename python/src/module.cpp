@@ -11,6 +11,7 @@
 #include <sdv/collect/d4rl_collect.hpp>
 #include <sdv/data/dataset.hpp>
 #include <sdv/io/checkpoint.hpp>
+#include <sdv/io/deferred_signals.hpp>
 #include <sdv/nn/parameter_file.hpp>
 #include <sdv/rl/evaluate.hpp>
 #include <sdv/rl/policy_file.hpp>
@@ -42,6 +43,17 @@ using namespace sdv;
 using namespace sdv::python;
 
 namespace {
+
+/// A stretch of sdv's computation called from Python: the GIL is released and the signals Python
+/// may handle are held back, since no handler may run on a thread inside oneDNN's generated GEMM
+/// code (sdv/io/deferred_signals.hpp: it corrupts the heap). Leaving, the GIL is taken back first,
+/// then the held signals come through to Python's handlers (Ctrl-C: KeyboardInterrupt, as before).
+/// `openmp_pool`: long work that may run OpenMP threads (they are held back too).
+struct Compute {
+  explicit Compute(bool openmp_pool = false) : signals(io::DeferredSignals::AllAsynchronous{}, openmp_pool) {}
+  io::DeferredSignals signals;  // declared first: restored last
+  py::gil_scoped_release nogil;
+};
 
 // ---------------------------------------------------------------------------------------------
 // Datasets
@@ -190,7 +202,7 @@ struct Policy {
     if (n == 0) return out;
     float* dst = out.mutable_data();
     const bool f32 = is_float32(a);
-    py::gil_scoped_release nogil;
+    const Compute computing;
     std::lock_guard<std::mutex> lock(mutex);
     actor.prepare(ws, n);
     // The one copy: the (N, obs_dim) array is read in place as obs_dim x N columns.
@@ -306,7 +318,7 @@ class Pipeline {
     const Busy busy(this);
     rl::EvalResult e;
     {
-      py::gil_scoped_release nogil;
+      const Compute computing;
       e = run_->evaluate_policy();
     }
     return eval_dict(e);
@@ -355,6 +367,7 @@ class Pipeline {
           const auto now = std::chrono::steady_clock::now();
           if (now - last_signal_check_ < std::chrono::milliseconds(200)) return false;
           last_signal_check_ = now;
+          if (signals_) signals_->deliver();  // here, in sdv's own code, Python's handlers may run
           py::gil_scoped_acquire gil;
           if (PyErr_CheckSignals() != 0) {
             pending_.emplace();  // fetches the KeyboardInterrupt; raised once the run has stopped
@@ -371,8 +384,10 @@ class Pipeline {
     stop_ = false;
     pending_.reset();
     {
-      py::gil_scoped_release nogil;
+      Compute computing(/*openmp_pool=*/true);
+      signals_ = &computing.signals;
       phase();
+      signals_ = nullptr;
     }
     if (pending_) {
       auto e = std::move(*pending_);
@@ -411,6 +426,7 @@ class Pipeline {
   bool stop_ = false;
   std::optional<py::error_already_set> pending_;
   std::chrono::steady_clock::time_point last_signal_check_{};
+  io::DeferredSignals* signals_ = nullptr;  // while a phase runs: the signals it holds back
 };
 
 // ---------------------------------------------------------------------------------------------
@@ -622,8 +638,10 @@ The array properties are read-only views (no copy).)doc")
           cc.seed = seed;
           if (n_steps) cc.n_steps = *n_steps;
           data::CollectObserver obs;
+          Compute* computing = nullptr;  // set once the work starts, below
           if (!progress.is_none())
             obs = [&](const data::CollectEvent& e) {
+              if (computing) computing->signals.deliver();  // Ctrl-C then raises in progress(), as it did
               py::gil_scoped_acquire gil;
               py::dict d;
               d["phase"] = e.phase == data::CollectEvent::Phase::Train ? "train" : "collect";
@@ -636,7 +654,8 @@ The array properties are read-only views (no copy).)doc")
             };
           auto [e, t] = builtin(env);
           (void)t;
-          py::gil_scoped_release nogil;
+          Compute work(/*openmp_pool=*/true);
+          computing = &work;
           return std::move(data::make_datasets(e, {kind}, cc, obs).front());
         }, py::arg("env") = "pendulum", py::arg("kind") = "medium-replay", py::arg("seed") = 0,
         py::arg("n_steps") = py::none(), py::arg("progress") = py::none(),
@@ -747,7 +766,7 @@ deterministic=True gives tanh(mean); False samples from the policy's own seeded 
           Rng rng(seed);
           rl::EvalResult r;
           {
-            py::gil_scoped_release nogil;
+            const Compute computing;
             std::lock_guard<std::mutex> lock(policy.mutex);
             rl::TanhGaussianActor<float>::Workspace ws;
             r = rl::evaluate(std::move(e), [&](const Eigen::VectorXd& o, Eigen::VectorXd& a) {

@@ -1,8 +1,10 @@
 """The pipeline from Python: callbacks, stopping, checkpoints and resume, the GIL, policies, and
 bitwise agreement with sdv_train."""
 import os
+import signal
 import subprocess
 import threading
+import time
 
 import numpy as np
 import pytest
@@ -58,6 +60,34 @@ def test_callback_returning_false_stops_and_resume_is_bitwise(toy_data, tmp_path
     resumed = str(tmp_path / "resumed.bin")
     second.save_policy(resumed)
     assert open(resumed, "rb").read() == open(whole, "rb").read()
+
+
+@pytest.mark.parametrize("to_this_thread", [True, False])
+def test_ctrl_c_saves_the_checkpoint_and_raises(toy_data, tmp_path, to_this_thread):
+    """SIGINT while training, sent to the training thread itself or to the process: held back while
+    sdv computes (a handler inside oneDNN's gemm:jit code corrupts the heap) and let through between
+    steps, so Python's handler still raises KeyboardInterrupt soon, with the checkpoint saved."""
+    config = sdv.Config("toy-continuous", **dict(TINY, model_steps=500000, log_every=500000))
+    run = sdv.Pipeline(config, toy_data, env="toy-continuous")
+    ckpt = str(tmp_path / "ckpt.bin")
+    run.set_checkpointing(ckpt, every=500000)
+    me = threading.get_ident()
+
+    def interrupt():
+        if to_this_thread:
+            signal.pthread_kill(me, signal.SIGINT)
+        else:
+            os.kill(os.getpid(), signal.SIGINT)
+    timer = threading.Timer(1.0, interrupt)
+    t0 = time.monotonic()
+    timer.start()
+    with pytest.raises(KeyboardInterrupt):
+        run.train_models()
+    timer.join()
+    assert 0 < run.model_steps_done < 500000, "stopped where the signal came, not at the end"
+    assert time.monotonic() - t0 < 20
+    again = sdv.Pipeline(config, toy_data, env="toy-continuous")
+    assert again.resume(ckpt) == ckpt and again.model_steps_done == run.model_steps_done
 
 
 def test_callback_exceptions_propagate(toy_data, tiny_config):

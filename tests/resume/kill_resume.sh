@@ -54,6 +54,19 @@ echo "kill-and-resume: bitwise identical policy and scores"
 "$bin/sdv_train" "${flags[@]}" --out "$work/int" > "$work/int.log" &
 pid=$!
 sleep "$(awk -v t="$total" 'BEGIN { printf "%.2f", 0.4 * t }')"
+# No handler may run inside oneDNN's generated GEMM code (it corrupts the heap; see
+# include/sdv/io/deferred_signals.hpp): sdv_train catches neither signal, and every thread it
+# runs (OpenMP's, the progress ticker) holds both back, to be taken by training's stop test.
+stop_bits=$(( (1 << (2 - 1)) | (1 << (15 - 1)) ))  # SIGINT 2, SIGTERM 15
+caught=$(awk '/^SigCgt:/ { print $2 }' "/proc/$pid/status")
+(( (16#$caught & stop_bits) == 0 )) || { echo "sdv_train installs a handler for SIGINT or SIGTERM (SigCgt $caught)"; exit 1; }
+threads=0
+for t in /proc/"$pid"/task/*/status; do
+  blk=$(awk '/^SigBlk:/ { print $2 }' "$t")
+  (( (16#$blk & stop_bits) == stop_bits )) || { echo "a thread of sdv_train does not block SIGINT and SIGTERM ($t: SigBlk $blk)"; exit 1; }
+  threads=$((threads + 1))
+done
+echo "SIGINT and SIGTERM: not caught, blocked in all $threads threads"
 kill -INT "$pid"
 rc=0
 wait "$pid" || rc=$?
