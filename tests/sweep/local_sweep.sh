@@ -139,11 +139,13 @@ import json, os, tempfile
 with tempfile.TemporaryDirectory() as out:
     os.makedirs(os.path.join(out, "r"))
     marker = os.path.join(out, "r", t.MARKER)
-    json.dump({"sweep": "x", "machine": "another CPU", "binaries": [t.binary(os.path.dirname(sys.argv[3]))]}, open(marker, "w"))
+    with open(marker, "w") as f:
+        json.dump({"sweep": "x", "machine": "another CPU", "binaries": [t.binary(os.path.dirname(sys.argv[3]))]}, f)
     doc, run = {"out": out, "bin": os.path.dirname(sys.argv[3])}, {"dir": "r"}
     t.note_binary(doc, run)
     t.note_binary(doc, run)
-    m = json.load(open(marker))
+    with open(marker) as f:
+        m = json.load(f)
     assert m["later_machines"] == [t.machine()] and len(m["binaries"]) == 1, m
 print("a run resumed on another machine names it in its marker")
 EOF
