@@ -386,8 +386,11 @@ class Pipeline {
     {
       Compute computing(/*openmp_pool=*/true);
       signals_ = &computing.signals;
+      struct Forget {  // also when phase() throws: the pointer must not outlive `computing`
+        io::DeferredSignals*& p;
+        ~Forget() { p = nullptr; }
+      } forget{signals_};
       phase();
-      signals_ = nullptr;
     }
     if (pending_) {
       auto e = std::move(*pending_);
