@@ -695,6 +695,11 @@ int main(int argc, char** argv) {
 #else
     (void)threads;
 #endif
-    return envs::with_builtin_environment(cli.str("env"), [&](auto env, auto term) { return train(cli, env, term, resuming, args, signals); });
+    const int rc = envs::with_builtin_environment(cli.str("env"), [&](auto env, auto term) { return train(cli, env, term, resuming, args, signals); });
+    // A stop asked for after training's last poll finds the work done: taken here, it does not end
+    // the process by its default action when the mask is restored on the way out.
+    while (signals.take() != 0) {
+    }
+    return rc;
   });
 }

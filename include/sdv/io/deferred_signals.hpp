@@ -17,6 +17,7 @@
 #include <initializer_list>
 
 #include <pthread.h>
+#include <signal.h>  // POSIX: sigset_t, pthread_sigmask, sigtimedwait, sigpending
 
 #if defined(_OPENMP)
 #include <omp.h>
