@@ -10,10 +10,9 @@
 #include <sdv/data/d4rl_hdf5.hpp>
 #include <sdv/data/minari_hdf5.hpp>
 #include <sdv/envs/builtin.hpp>
-#include <sdv/io/checkpoint.hpp>
 #include <sdv/io/cli.hpp>
 #include <sdv/io/json.hpp>
-#include <sdv/nn/parameter_file.hpp>
+#include <sdv/io/models_file.hpp>
 
 #include "build_info.hpp"
 #include "wait_policy.hpp"
@@ -31,25 +30,18 @@ namespace {
 
 struct LoadedModels {
   algo::SdvModels<float> models;
-  std::optional<algo::Phase1Fit> fit;  // absent for a models.bin
+  io::ModelsFileInfo info;  // the fit's scalars (absent for a models.bin) and the recorded reward scale
 };
 
 LoadedModels load_models(const std::string& path, const algo::SdvConfig& cfg, const data::Dataset& ds) {
   Rng unused(0);
-  LoadedModels m{algo::SdvModels<float>(cfg.models, data::Normalizer<float>(ds.obs_dim()), unused), std::nullopt};
-  if (io::is_fit_file(path)) {
-    io::read_fit_file(path, [&](BinaryReader& r) {
-      algo::Phase1Fit f;
-      f.read(r);
-      m.models.read(r);
-      m.fit = f;
-    });
-  } else {
-    nn::load_parameters(path, m.models, "sdv_models");
-  }
-  // A fit of other data would give numbers about nothing: its normaliser must be this dataset's.
+  LoadedModels m{algo::SdvModels<float>(cfg.models, data::Normalizer<float>(ds.obs_dim()), unused), {}};
+  m.info = io::load_models_file(path, m.models);
+  // A fit of other data would give numbers about nothing: its normaliser must be this dataset's;
+  // and a fit of another reward scale would compare the penalty with rewards in other units.
   const algo::SdvModels<float> expected(cfg.models, algo::state_normalizer<float>(cfg, ds), unused);
   algo::check_models_match(expected, m.models, path);
+  algo::check_reward_scale(algo::reward_scale_for(cfg, ds), m.info.reward_scale, path);
   return m;
 }
 
@@ -176,8 +168,12 @@ int main(int argc, char** argv) {
 
     const Index O = ds.obs_dim();
     std::cout << "models:      " << cli.str("models") << "\n";
-    if (a.fit) {
-      const auto& f = *a.fit;
+    std::cout << "reward:      scaled by " << rs.scale << (rs.shift != 0 ? " + shift " + fmt(rs.shift) : std::string())
+              << " (" << algo::to_string(cfg.reward_scaling) << "; "
+              << (a.info.reward_scale ? "the file records the same" : "the file, written before fit format 2, records none")
+              << ")\n";
+    if (a.info.fit) {
+      const auto& f = *a.info.fit;
       const auto& d = f.diagnostics;
       std::cout << "phase 1:     " << algo::to_string(static_cast<algo::Variant>(f.variant)) << ", alpha " << f.alpha
                 << ", " << f.steps_done << " of " << f.model_steps << " steps"

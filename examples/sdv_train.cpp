@@ -15,6 +15,7 @@
 #include <sdv/io/deferred_signals.hpp>
 #include <sdv/io/csv_logger.hpp>
 #include <sdv/io/json.hpp>
+#include <sdv/io/models_file.hpp>
 #include <sdv/io/progress.hpp>
 #include <sdv/nn/parameter_file.hpp>
 
@@ -331,6 +332,7 @@ int train(const io::Cli& cli, Env env, Term term, bool resuming, const std::vect
   // Phase-1 models from an earlier run: read now (a bad file fails in milliseconds, not after the
   // dataset is loaded or generated), matched against the dataset once it is there.
   std::optional<algo::SdvModels<float>> pretrained;
+  std::optional<data::RewardScale> pretrained_scale;  // the reward scale the file records, if it does
   if (const std::string path = cli.str("models"); !path.empty()) {
     if (base.variant == algo::Variant::Bc)
       throw InvalidArgument("--models makes no sense for behaviour cloning, which fits no models", "--models",
@@ -338,10 +340,8 @@ int train(const io::Cli& cli, Env env, Term term, bool resuming, const std::vect
     Rng unused(0);
     pretrained.emplace(base.models, data::Normalizer<float>(env.obs_dim()), unused);
     try {
-      if (io::is_fit_file(path))  // another run's phase-1 fit (fit.bin) holds its models too
-        io::read_fit_file(path, [&](BinaryReader& r) { algo::read_fit_models(r, *pretrained); });
-      else
-        nn::load_parameters(path, *pretrained, "sdv_models");
+      // A models.bin, or another run's phase-1 fit (fit.bin), which holds its models too.
+      pretrained_scale = io::load_models_file(path, *pretrained).reward_scale;
     } catch (const IoError& e) {
       // A shape that differs is most often models of another task, or the default --env
       // (pendulum) left in place: say which shapes this command expected them to have.
@@ -394,7 +394,15 @@ int train(const io::Cli& cli, Env env, Term term, bool resuming, const std::vect
   if (pretrained) {
     Rng unused(0);
     const algo::SdvModels<float> expected(base.models, algo::state_normalizer<float>(base, ds), unused);
-    algo::check_models_match(expected, *pretrained, "--models " + cli.str("models"));
+    const std::string where = "--models " + cli.str("models");
+    algo::check_models_match(expected, *pretrained, where);
+    // T predicts the reward: models fitted to another reward scale would feed phase 2 rewards in
+    // other units. Files from before the scale was recorded cannot be checked: say so.
+    algo::check_reward_scale(algo::reward_scale_for(base, ds), pretrained_scale, where);
+    if (!pretrained_scale)
+      std::printf("[%7.1fs] note: %s records no reward scale (written by an sdv_train before fit format 2): "
+                  "make sure it was fitted with this run's reward scaling (%s)\n",
+                  elapsed(), cli.str("models").c_str(), algo::to_string(base.reward_scaling));
   }
   out_guard.keep();  // everything is checked: the run starts
   fs::create_directories(out);
@@ -458,7 +466,7 @@ int train(const io::Cli& cli, Env env, Term term, bool resuming, const std::vect
       }
     }
     if (pretrained && !resumed) {
-      run.use_models(*pretrained);
+      run.use_models(*pretrained, pretrained_scale);
       std::printf("[%7.1fs] seed %llu starts from the models in %s (phase 1 skipped)\n", elapsed(),
                   static_cast<unsigned long long>(seed), cli.str("models").c_str());
     }
@@ -575,7 +583,7 @@ int train(const io::Cli& cli, Env env, Term term, bool resuming, const std::vect
     }
     if (run.stopped()) return interrupted();
     if (cfg.variant != algo::Variant::Bc) {  // BC fits no models
-      nn::save_parameters((dir / "models.bin").string(), run.models(), "sdv_models");
+      io::save_models_file((dir / "models.bin").string(), run.models(), run.reward_scale());
       // Not for --models runs: their value diagnostics would describe untrained networks.
       if (!pretrained) io::save_fit(fit, run);
     }

@@ -4,6 +4,7 @@
 
 #include <sdv/algo/behavior_cloning.hpp>
 #include <sdv/io/checkpoint.hpp>
+#include <sdv/io/models_file.hpp>
 
 #include <sdv/algo/learned_mdp.hpp>
 #include <sdv/algo/guidance_follower.hpp>
@@ -539,6 +540,75 @@ TEST(Pipeline, PretrainedModelsGiveTheSamePhaseTwoAsFittingThem) {
   bc.apply_variant(algo::Variant::Bc);
   bad_input::TinyPipeline cloning(bc, d, envs::Pendulum(), envs::Pendulum::termination());
   EXPECT_THROW(cloning.use_models(models), InvalidArgument);
+}
+
+TEST(Pipeline, ModelsAndFitFilesRecordTheRewardScaleTheirTransitionModelLearnt) {
+  const auto d = bad_input::tiny_pendulum_data(64);
+  auto cfg = bad_input::tiny_config(4);
+  cfg.model_steps = 6;
+  bad_input::TinyPipeline fitted(cfg, d, envs::Pendulum(), envs::Pendulum::termination());
+  fitted.train_models();
+  const data::RewardScale scale = fitted.reward_scale();
+  ASSERT_NE(scale.scale, 0.25);
+
+  const sdv::tests::TempDir dir("sdv");
+  const std::string models_path = dir.file("models.bin"), fit_path = dir.file("fit.bin"), old_path = dir.file("old.bin");
+  io::save_models_file(models_path, fitted.models(), scale);
+  io::save_fit(fit_path, fitted);
+  nn::save_parameters(old_path, fitted.models(), io::kModelsKind);  // as models.bin was written before
+  auto fresh = [&] {
+    Rng unused(0);
+    return algo::SdvModels<float>(fitted.models().cfg, data::Normalizer<float>(d.obs_dim()), unused);
+  };
+  for (const std::string& path : {models_path, fit_path, old_path}) {
+    algo::SdvModels<float> m = fresh();
+    const io::ModelsFileInfo info = io::load_models_file(path, m);
+    EXPECT_EQ(m.transition.net().params(), fitted.models().transition.net().params()) << path;
+    EXPECT_EQ(m.state_norm.mean(), fitted.models().state_norm.mean()) << path;
+    EXPECT_EQ(info.fit.has_value(), path == fit_path);
+    if (path == old_path) EXPECT_FALSE(info.reward_scale.has_value());
+    else EXPECT_EQ(info.reward_scale, scale) << path;
+
+    // A run of the same scaling takes them; one of another scale refuses files that record theirs.
+    bad_input::TinyPipeline same(cfg, d, envs::Pendulum(), envs::Pendulum::termination());
+    EXPECT_NO_THROW(same.use_models(m, info.reward_scale)) << path;
+    auto quarter = cfg;
+    quarter.reward_scaling = algo::RewardScaling::Fixed;
+    quarter.reward_scale = 0.25;
+    bad_input::TinyPipeline other(quarter, d, envs::Pendulum(), envs::Pendulum::termination());
+    const std::string msg = error_message<InvalidArgument>([&] { other.use_models(m, info.reward_scale); }, "accepted");
+    if (path == old_path) {
+      EXPECT_EQ(msg, "accepted");  // nothing recorded, nothing to check
+    } else {
+      EXPECT_NE(msg.find("another scale"), std::string::npos) << msg;
+      EXPECT_NE(msg.find("expected reward scale 0.25"), std::string::npos) << msg;
+      EXPECT_FALSE(other.phase1_done());
+    }
+  }
+  // Resuming from a fit checks the scale as well: the fingerprint covers only the data and seed.
+  auto quarter = cfg;
+  quarter.reward_scaling = algo::RewardScaling::Fixed;
+  quarter.reward_scale = 0.25;
+  bad_input::TinyPipeline resumed(quarter, d, envs::Pendulum(), envs::Pendulum::termination());
+  const std::string msg = error_message<IoError>([&] { io::load_fit(fit_path, resumed); }, "accepted");
+  EXPECT_NE(msg.find("another scale"), std::string::npos) << msg;
+  EXPECT_NE(msg.find(fit_path), std::string::npos) << msg;
+  EXPECT_EQ(resumed.model_steps_done(), 0);
+
+  // Bytes after the models other than the tag are refused, naming the file; the models stay as they were.
+  struct Trailing {
+    const algo::SdvModels<float>& m;
+    void write(BinaryWriter& w) const {
+      m.write(w);
+      w.put<double>(1.0);
+    }
+  };
+  nn::save_parameters(old_path, Trailing{fitted.models()}, io::kModelsKind);
+  algo::SdvModels<float> untouched = fresh();
+  const std::string bad = error_message<IoError>([&] { io::load_models_file(old_path, untouched); }, "accepted");
+  EXPECT_NE(bad.find("unexpected data after the models"), std::string::npos) << bad;
+  EXPECT_NE(bad.find(old_path), std::string::npos) << bad;
+  EXPECT_EQ(untouched.state_norm.mean(), fresh().state_norm.mean());
 }
 
 TEST(Policy, PolicyFileActsOnRawObservationsThroughTheTrainingNormaliser) {

@@ -77,4 +77,5 @@
 #include <sdv/io/compute_flags.hpp>
 #include <sdv/io/csv_logger.hpp>
 #include <sdv/io/json.hpp>
+#include <sdv/io/models_file.hpp>
 #include <sdv/io/progress.hpp>

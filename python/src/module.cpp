@@ -12,6 +12,7 @@
 #include <sdv/data/dataset.hpp>
 #include <sdv/io/checkpoint.hpp>
 #include <sdv/io/deferred_signals.hpp>
+#include <sdv/io/models_file.hpp>
 #include <sdv/nn/parameter_file.hpp>
 #include <sdv/rl/evaluate.hpp>
 #include <sdv/rl/policy_file.hpp>
@@ -327,15 +328,15 @@ class Pipeline {
   algo::Policy current_policy() const { return algo::Policy(run_->sac().actor(), run_->policy_normalizer()); }
   std::unique_ptr<Policy> policy(std::uint64_t seed) const { return std::make_unique<Policy>(current_policy(), seed); }
   void save_policy(const std::string& path) { algo::save_policy(path, current_policy()); }
-  void save_models(const std::string& path) { nn::save_parameters(path, run_->models(), "sdv_models"); }
+  void save_models(const std::string& path) { io::save_models_file(path, run_->models(), run_->reward_scale()); }
   void use_models(const std::string& path) {
     const Busy busy(this);
     py::gil_scoped_release nogil;
     const auto& c = run_->config();
     Rng unused(0);
     algo::SdvModels<float> m(c.models, data::Normalizer<float>(c.models.obs_dim), unused);
-    nn::load_parameters(path, m, "sdv_models");
-    run_->use_models(m);
+    const io::ModelsFileInfo info = io::load_models_file(path, m);
+    run_->use_models(m, info.reward_scale);
   }
 
   py::dict report() const {
@@ -827,7 +828,9 @@ sdv_train's.)doc")
       .def("save_policy", &Pipeline::save_policy, py::arg("path"), "Writes policy.bin (as sdv_train does).")
       .def("save_models", &Pipeline::save_models, py::arg("path"), "Writes models.bin (as sdv_train does).")
       .def("use_models", &Pipeline::use_models, py::arg("path"),
-           "Starts from an earlier run's models.bin instead of phase 1 (as sdv_train --models).")
+           "Starts from an earlier run's models.bin or fit.bin instead of phase 1 (as sdv_train --models).\n"
+           "Models fitted with another reward scale are refused (InvalidArgument): their transition model\n"
+           "predicts rewards in those units.")
       .def_property_readonly("report", &Pipeline::report)
       .def_property_readonly("model_steps_done", [](const Pipeline& p) { return p.run().model_steps_done(); })
       .def_property_readonly("epochs_done", [](const Pipeline& p) { return p.run().epochs_done(); })

@@ -192,6 +192,12 @@ def test_models_file_is_not_a_policy(toy_data, tiny_config, tmp_path):
     again = sdv.Pipeline(tiny_config, toy_data, env="toy-continuous")
     again.use_models(models)
     assert again.model_steps_done == tiny_config.model_steps
+    # The file records the reward scale its transition model learnt: another scale is refused.
+    other = sdv.Config("toy-continuous", **TINY, reward_scaling="fixed", reward_scale=0.25)
+    elsewhere = sdv.Pipeline(other, toy_data, env="toy-continuous")
+    with pytest.raises(ValueError, match=r"another scale.*expected reward scale 0\.25.*got reward scale"):
+        elsewhere.use_models(models)
+    assert elsewhere.model_steps_done == 0
 
 
 SDV_TRAIN = os.path.join(os.environ.get("SDV_BUILD_DIR", "build"), "examples", "sdv_train")

@@ -458,6 +458,11 @@ if [[ $have_hdf5 -eq 1 ]]; then
       --models "$ok_out/seed0/models.bin"
     o=$(fresh); reject "--models of a policy file" "policy.bin" "$o" $T --out "$o" "${tiny[@]}" \
       --models "$ok_out/seed0/policy.bin"
+    # Models fitted to Pendulum's maxabs-scaled rewards, for a run at another scale: T predicts the reward.
+    for f in models.bin fit.bin; do
+      o=$(fresh); reject "--models ($f) of another reward scale" "another scale" "$o" $T --out "$o" "${tiny[@]}" \
+        --reward-scale 0.25 --models "$ok_out/seed0/$f"
+    done
     # Pendulum's models for another environment: the shapes, and which --env they were checked for.
     o=$(fresh); reject "--models of another environment" "expects models for --env toy-continuous" "$o" $T --out "$o" \
       "${tiny[@]}" --env toy-continuous --models "$ok_out/seed0/models.bin"
@@ -467,6 +472,7 @@ if [[ $have_hdf5 -eq 1 ]]; then
     accept "the tiny run's fit" $FI "${fit_args[@]}" --t-width 8 --g-width 8 --json "$fi_json"
     [[ ! -x "$bin/$FI" || -f $fi_json ]] || fail "$FI tiny fit (control)" "no $fi_json"
     reject "fit of another width" "architecture in file differs" "" $FI "${fit_args[@]}"
+    reject "fit of another reward scale" "another scale" "" $FI "${fit_args[@]}" --t-width 8 --g-width 8 --reward-scale 0.25
     reject "fit of a policy file" "policy.bin" "" $FI --models "$ok_out/seed0/policy.bin" --dataset "$F/good-pendulum.hdf5" \
       --preset pendulum-medium --t-width 8 --g-width 8
   elif [[ -x "$bin/$T" ]]; then

@@ -25,11 +25,14 @@
 #include <sdv/rl/sac.hpp>
 #include <sdv/value/expectile_value_learner.hpp>
 
+#include <algorithm>
 #include <array>
 #include <chrono>
+#include <cmath>
 #include <functional>
 #include <memory>
 #include <optional>
+#include <string>
 #include <vector>
 
 namespace sdv::algo {
@@ -118,7 +121,24 @@ void check_models_match(const SdvModels<S>& expected, const SdvModels<S>& given,
                               to_text(b.dim() ? b.stddev()(0) : S(0)));
 }
 
+/// Throws InvalidArgument (naming `where`) unless models whose transition model learnt rewards in
+/// the units `given` stand in for a run that scales its rewards by `expected`: T predicts the
+/// reward, so models of another scale would hand phase 2 rewards in other units (a silently wrong
+/// run). Equal up to rounding: the IQL scale of the same data may differ in its last bits between
+/// instruction sets. `given` empty (a file written before files recorded it) checks nothing.
+inline void check_reward_scale(const data::RewardScale& expected, const std::optional<data::RewardScale>& given,
+                               const std::string& where) {
+  if (!given) return;
+  auto close = [](double a, double b) { return std::abs(a - b) <= 1e-9 * std::max({1.0, std::abs(a), std::abs(b)}); };
+  auto text = [](const data::RewardScale& r) { return "reward scale " + to_text(r.scale) + ", shift " + to_text(r.shift); };
+  if (!close(expected.scale, given->scale) || !close(expected.shift, given->shift))
+    throw InvalidArgument("models were fitted to rewards of another scale (their transition model predicts the "
+                          "reward in those units): use the reward scaling of the run that fitted them",
+                          where, text(expected), text(*given));
+}
+
 /// The scalar part of a phase-1 fit file (SdvPipeline::write_fit); the models follow it.
+/// Format 2 (io::kFitVersion) adds the reward scale the models were fitted to; format 1 lacks it.
 struct Phase1Fit {
   std::uint64_t fingerprint = 0;  // the data and the seed (as the checkpoints')
   std::uint8_t variant = 0;
@@ -127,8 +147,11 @@ struct Phase1Fit {
   bool converged = false;
   double phase1_seconds = 0;
   Phase1Diagnostics diagnostics;
+  std::optional<data::RewardScale> reward_scale;  // empty in format 1
 
+  /// Writes format 2: a reward scale is required.
   void write(BinaryWriter& w) const {
+    require(reward_scale.has_value(), "a fit is written with the reward scale its models learnt", "Phase1Fit::write");
     w.put<std::uint64_t>(fingerprint);
     w.put<std::uint8_t>(variant);
     w.put<double>(alpha);
@@ -138,8 +161,9 @@ struct Phase1Fit {
     w.put<std::int64_t>(phase1_steps);
     w.put<double>(phase1_seconds);
     for (double x : diagnostic_values(diagnostics)) w.put<double>(x);
+    reward_scale->write(w);
   }
-  void read(BinaryReader& r) {
+  void read(BinaryReader& r, std::uint32_t format_version) {
     fingerprint = r.get<std::uint64_t>("fit.fingerprint");
     variant = r.get<std::uint8_t>("fit.variant");
     alpha = r.get<double>("fit.alpha");
@@ -149,20 +173,13 @@ struct Phase1Fit {
     phase1_steps = r.get<std::int64_t>("fit.phase1_steps");
     phase1_seconds = r.get<double>("fit.phase1_seconds");
     for (double* x : diagnostic_fields(diagnostics)) *x = r.get<double>("fit.diagnostics");
+    reward_scale.reset();
+    if (format_version >= 2) reward_scale.emplace().read(r);
     if (steps_done < 0 || steps_done > model_steps || phase1_steps != steps_done || !(phase1_seconds >= 0))
       throw IoError("phase-1 fit counters out of range", r.name(), "0 <= steps done <= model steps",
                     to_text(steps_done) + " of " + to_text(model_steps) + " model steps");
   }
 };
-
-/// The models of a phase-1 fit alone (for --models: a fit serves other phase-2 runs as a models
-/// file does). `models` must be built with the fit's architectures.
-template <class S>
-void read_fit_models(BinaryReader& r, SdvModels<S>& models) {
-  Phase1Fit f;
-  f.read(r);
-  models.read(r);
-}
 
 template <envs::Environment Env, class Termination, class S = float>
 class SdvPipeline {
@@ -254,13 +271,16 @@ class SdvPipeline {
 
   /// Starts from models fitted earlier instead of running phase 1: the paper's per-task grid
   /// (f, lambda, k) is all phase 2, so one fit can serve a whole sweep. `m` must match this
-  /// pipeline's models (see check_models_match). Before any training only.
-  void use_models(const SdvModels<S>& m) {
+  /// pipeline's models (see check_models_match). Before any training only. `fitted_with`, the
+  /// reward scale the models were fitted to (io::load_models_file returns it), must be this
+  /// pipeline's (check_reward_scale); empty checks nothing.
+  void use_models(const SdvModels<S>& m, const std::optional<data::RewardScale>& fitted_with = std::nullopt) {
     require(model_steps_done_ == 0 && epochs_done_ == 0, "models can only be replaced before training",
             "SdvPipeline::use_models", "a fresh pipeline",
             to_text(model_steps_done_) + " model steps, " + to_text(epochs_done_) + " epochs done");
     require(cfg_.variant != Variant::Bc, "behaviour cloning uses no models", "SdvPipeline::use_models");
     check_models_match(models_, m, "SdvPipeline::use_models");
+    check_reward_scale(reward_scale_, fitted_with, "SdvPipeline::use_models");
     models_.transition = m.transition;
     models_.guidance = m.guidance;
     model_steps_done_ = cfg_.model_steps;
@@ -536,17 +556,19 @@ class SdvPipeline {
     f.phase1_steps = report_.phase1_steps;
     f.phase1_seconds = report_.phase1_seconds;
     f.diagnostics = phase1_diagnostics();
+    f.reward_scale = reward_scale_;
     f.write(w);
     models_.write(w);
   }
 
   /// Starts a fresh pipeline from a fit written by write_fit for the same data, seed, variant,
   /// alpha and phase-1 budget (IoError naming the difference otherwise; nothing changes then).
-  void read_fit(BinaryReader& r) {
+  /// `format_version`: the fit file's (io/checkpoint.hpp).
+  void read_fit(BinaryReader& r, std::uint32_t format_version) {
     require(model_steps_done_ == 0 && epochs_done_ == 0, "a fit can only be read into a fresh pipeline",
             "SdvPipeline::read_fit", "a fresh pipeline", to_text(model_steps_done_) + " model steps done");
     Phase1Fit f;
-    f.read(r);
+    f.read(r, format_version);
     if (f.fingerprint != fingerprint_)
       throw IoError("phase-1 fit belongs to another dataset or seed", r.name(), "fingerprint " + to_text(fingerprint_),
                     "fingerprint " + to_text(f.fingerprint));
@@ -556,6 +578,11 @@ class SdvPipeline {
                         ", model steps " + to_text(cfg_.model_steps),
                     "variant code " + to_text(int(f.variant)) + ", alpha " + to_text(f.alpha) + ", model steps " +
                         to_text(f.model_steps));
+    try {
+      check_reward_scale(reward_scale_, f.reward_scale, r.name());
+    } catch (const InvalidArgument& e) {  // a fit that cannot serve this run is a file error here
+      throw IoError(e.problem(), r.name(), e.expected(), e.got());
+    }
     if (f.steps_done < cfg_.model_steps && !f.converged)
       throw IoError("phase-1 fit of an unfinished phase 1", r.name(), "a finished phase 1",
                     to_text(f.steps_done) + " of " + to_text(cfg_.model_steps) + " model steps");

@@ -82,7 +82,9 @@ std::string load_checkpoint_or_previous(const std::string& path, T& object) {
 
 /// Phase-1 fit files (SdvPipeline::write_fit): the same framing as checkpoints, their own magic.
 inline constexpr char kFitMagic[8] = {'S', 'D', 'V', 'F', 'I', 'T', '\0', '\0'};
-inline constexpr std::uint32_t kFitVersion = 1;
+// 2: the reward scale the models were fitted to (checked by --models); version 1 files still load.
+inline constexpr std::uint32_t kFitVersion = 2;
+inline constexpr std::uint32_t kOldestFitVersion = 1;
 
 template <class T>
 void save_fit(const std::string& path, T& object) {
@@ -104,15 +106,15 @@ inline bool is_fit_file(const std::string& path) {
   return ok;
 }
 
-/// Opens a fit file, checks its checksum and framing, and hands the payload to `read`.
+/// Opens a fit file, checks its checksum and framing, and hands the payload to `read(r, version)`.
 template <class F>
 void read_fit_file(const std::string& path, F&& read) {
-  read_framed_file(path, kFitMagic, kFitVersion, "phase-1 fit", read);
+  read_framed_file_versions(path, kFitMagic, kOldestFitVersion, kFitVersion, "phase-1 fit", read);
 }
 
 template <class T>
 void load_fit(const std::string& path, T& object) {
-  read_fit_file(path, [&](BinaryReader& r) { object.read_fit(r); });
+  read_fit_file(path, [&](BinaryReader& r, std::uint32_t v) { object.read_fit(r, v); });
 }
 
 }  // namespace sdv::io
