@@ -3,6 +3,7 @@
 // evaluations), and main(), which checks the argument count, picks the environment named by
 // argv[1] (hopper or walker2d: the tasks whose episodes can end in a fall) and turns errors into
 // a message and exit code 2.
+#include <sdv/io/models_file.hpp>
 #include <sdv/algo/policy.hpp>
 #include <sdv/algo/sdv.hpp>
 #include <sdv/data/d4rl_hdf5.hpp>
@@ -56,7 +57,7 @@ struct PresetRun {
   static sdv::algo::SdvModels<float> load_models(const sdv::algo::SdvConfig& cfg, sdv::Index obs_dim, const char* path) {
     sdv::Rng init(0);
     sdv::algo::SdvModels<float> m(cfg.models, sdv::data::Normalizer<float>(obs_dim), init);
-    sdv::nn::load_parameters(path, m, "sdv_models");
+    sdv::io::load_models_file(path, m);  // models.bin (either format) or fit.bin
     return m;
   }
 };

@@ -3,14 +3,14 @@
 #include <sdv/algo/policy.hpp>
 #include <sdv/algo/sdv.hpp>
 #include <sdv/envs/mujoco.hpp>
-#include <sdv/nn/parameter_file.hpp>
+#include <sdv/io/models_file.hpp>
 #include <cstdio>
 using namespace sdv;
 int main(int argc, char** argv) {
   algo::SdvConfig cfg = algo::make_config(11, 3, "hopper-medium");
   Rng init(0);
   algo::SdvModels<float> m(cfg.models, data::Normalizer<float>(11), init);
-  nn::load_parameters(argv[1], m, "sdv_models");
+  io::load_models_file(argv[1], m);  // models.bin (either format) or fit.bin
   const algo::Policy bc = algo::load_policy(argv[2]);
   const int episodes = std::atoi(argv[3]);
   envs::Hopper env;
