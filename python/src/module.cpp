@@ -829,7 +829,7 @@ sdv_train's.)doc")
       .def("save_models", &Pipeline::save_models, py::arg("path"), "Writes models.bin (as sdv_train does).")
       .def("use_models", &Pipeline::use_models, py::arg("path"),
            "Starts from an earlier run's models.bin or fit.bin instead of phase 1 (as sdv_train --models).\n"
-           "Models fitted with another reward scale are refused (InvalidArgument): their transition model\n"
+           "Models fitted with another reward scale are refused (sdv.InvalidArgument): their transition model\n"
            "predicts rewards in those units.")
       .def_property_readonly("report", &Pipeline::report)
       .def_property_readonly("model_steps_done", [](const Pipeline& p) { return p.run().model_steps_done(); })
