@@ -556,6 +556,9 @@ TEST(Pipeline, ModelsAndFitFilesRecordTheRewardScaleTheirTransitionModelLearnt) 
   io::save_models_file(models_path, fitted.models(), scale);
   io::save_fit(fit_path, fitted);
   nn::save_parameters(old_path, fitted.models(), io::kModelsKind);  // as models.bin was written before
+  auto quarter = cfg;  // the same run at a fixed reward factor of 0.25
+  quarter.reward_scaling = algo::RewardScaling::Fixed;
+  quarter.reward_scale = 0.25;
   auto fresh = [&] {
     Rng unused(0);
     return algo::SdvModels<float>(fitted.models().cfg, data::Normalizer<float>(d.obs_dim()), unused);
@@ -572,9 +575,6 @@ TEST(Pipeline, ModelsAndFitFilesRecordTheRewardScaleTheirTransitionModelLearnt) 
     // A run of the same scaling takes them; one of another scale refuses files that record theirs.
     bad_input::TinyPipeline same(cfg, d, envs::Pendulum(), envs::Pendulum::termination());
     EXPECT_NO_THROW(same.use_models(m, info.reward_scale)) << path;
-    auto quarter = cfg;
-    quarter.reward_scaling = algo::RewardScaling::Fixed;
-    quarter.reward_scale = 0.25;
     bad_input::TinyPipeline other(quarter, d, envs::Pendulum(), envs::Pendulum::termination());
     const std::string msg = error_message<InvalidArgument>([&] { other.use_models(m, info.reward_scale); }, "accepted");
     if (path == old_path) {
@@ -586,9 +586,6 @@ TEST(Pipeline, ModelsAndFitFilesRecordTheRewardScaleTheirTransitionModelLearnt) 
     }
   }
   // Resuming from a fit checks the scale as well: the fingerprint covers only the data and seed.
-  auto quarter = cfg;
-  quarter.reward_scaling = algo::RewardScaling::Fixed;
-  quarter.reward_scale = 0.25;
   bad_input::TinyPipeline resumed(quarter, d, envs::Pendulum(), envs::Pendulum::termination());
   const std::string msg = error_message<IoError>([&] { io::load_fit(fit_path, resumed); }, "accepted");
   EXPECT_NE(msg.find("another scale"), std::string::npos) << msg;
