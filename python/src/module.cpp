@@ -114,6 +114,9 @@ py::dict metadata_dict(const data::DatasetMetadata& m) {
   d["kind"] = m.kind;
   d["behavior_score"] = m.behavior_score;
   d["seed"] = m.seed;
+  d["data_score"] = m.data_score;
+  d["target_score"] = m.target_score;
+  d["checksum"] = m.checksum;
   return d;
 }
 
@@ -590,7 +593,8 @@ The array properties are read-only views (no copy).)doc")
              return a;
            }, "(N,) bool, read-only view")
       .def_property_readonly("metadata", [](const data::Dataset& d) { return metadata_dict(d.metadata); },
-                             "dict: env, kind, behavior_score (NaN: unknown), seed")
+                             "dict: env, kind, behavior_score, seed, data_score, target_score (scores NaN where unknown), "
+                             "checksum (the file's metadata/checksum; '' where none)")
       .def("episodes", &data::episodes,
            "Episodes as (begin, end) index ranges: split at terminals, timeouts and discontinuities.")
       .def("episode_returns", [](const data::Dataset& d) { return data::episode_returns(d); },

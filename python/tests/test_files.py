@@ -23,6 +23,13 @@ def test_d4rl_save_and_load_round_trip(tmp_path):
     np.testing.assert_array_equal(back.observations, d.observations)
     np.testing.assert_array_equal(back.timeouts, d.timeouts)
     assert back.metadata["env"] == "toy" and back.metadata["kind"] == "test"
+    assert np.isnan(d.metadata["data_score"]) and d.metadata["checksum"] == ""
+    with h5py.File(path) as f:  # the checksum written is the one read back
+        assert back.metadata["checksum"] == f["metadata/checksum"][()].decode()
+    assert back.metadata["checksum"].startswith("fnv1a64:") and np.isnan(back.metadata["target_score"])
+    with h5py.File(path, "a") as f:  # scores are metadata beside the data (outside its checksum)
+        f["metadata/data_score"] = 38.5
+    assert sdv.load_d4rl(path).metadata["data_score"] == 38.5
     assert sdv.load_dataset(path).obs_dim == 3
 
 
