@@ -524,18 +524,15 @@ int train(const io::Cli& cli, Env env, Term term, bool resuming, const std::vect
       return kInterrupted;
     };
     try {
-    const double total_work = static_cast<double>(cfg.model_steps) * (run.uses_values() ? 3.0 : 1.0) +
-                              static_cast<double>(cfg.epochs * cfg.steps_per_epoch);  // rough cost units
-    const auto seed_t0 = std::chrono::steady_clock::now();
-    // Work done before this process (phase 1 skipped by --models, or done before a --resume
-    // checkpoint) is not work this process did: the rate, and so the time left, excludes it.
+    // Time left in phase 1 from its own rate in this process: model steps done before it (a
+    // --resume checkpoint) are not work it did. An upper bound, since the criteria of phase 1 may
+    // end it before its budget; phase 2's own rows and progress line then give its time left.
+    const auto models_t0 = std::chrono::steady_clock::now();
     const std::int64_t models_at_start = run.model_steps_done(), epochs_at_start = run.epochs_done();
-    const double skipped_work = static_cast<double>(run.model_steps_done()) * (run.uses_values() ? 3.0 : 1.0) +
-                                static_cast<double>(run.epochs_done() * cfg.steps_per_epoch);
-    auto eta = [&](double done_units) {
-      const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - seed_t0).count();
-      const double ran = done_units - skipped_work;
-      return ran > 0 ? el / ran * (total_work - done_units) : 0.0;
+    auto models_eta = [&](std::int64_t step) {
+      const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - models_t0).count();
+      const double ran = static_cast<double>(step - models_at_start);
+      return ran > 0 ? el / ran * static_cast<double>(cfg.model_steps - step) : 0.0;
     };
     io::Progress bar(stdout, -1, 5.0, t0);
     // The log rows go above the progress line (printed straight, they would break its redraw).
@@ -574,11 +571,10 @@ int train(const io::Cli& cli, Env env, Term term, bool resuming, const std::vect
                  r.holdout_t_nll, r.holdout_t_mse, r.holdout_g_nll, r.holdout_g_mse, r.diag.v_mean, r.diag.q_mean,
                  r.diag.t_at_cap, r.diag.g_at_cap, r.diag.t_rms_error, r.diag.t_mean_std, r.diag.tg_rms,
                  r.diag.t_rms_std});
-        const double done = static_cast<double>(r.step) * (run.uses_values() ? 3.0 : 1.0);
-        line("[%7.1fs] seed %llu models %7lld/%lld  T %8.4f  g %8.4f  V %8.4f  Q %8.4f  w %6.2f  eta %.0fs\n",
+        line("[%7.1fs] seed %llu models %7lld/%lld  T %8.4f  g %8.4f  V %8.4f  Q %8.4f  w %6.2f  phase 1 left <= %.0fs\n",
                     elapsed(), static_cast<unsigned long long>(seed), static_cast<long long>(r.step),
                     static_cast<long long>(cfg.model_steps), r.transition.loss, r.guidance.loss, r.value.v_loss,
-                    r.value.q_loss, r.transition.mean_weight, eta(done));
+                    r.value.q_loss, r.transition.mean_weight, models_eta(r.step));
       });
     }
     if (run.stopped()) return interrupted();
