@@ -138,24 +138,26 @@ int run(Env env, const io::Cli& cli) {
   };
   const std::vector<data::Dataset> made = data::make_datasets(env, kinds, cfg, observer);
 
-  std::printf("\n%-26s %10s %9s %9s %9s %12s %10s %10s %10s\n", "dataset", "size", "episodes", "terminals",
-              "timeouts", "mean return", "data", "behaviour", "target");
+  std::printf("\n%-26s %10s %9s %9s %9s %12s %9s %19s %7s %10s %7s\n", "dataset", "size", "episodes", "terminals",
+              "timeouts", "mean return", "std", "range", "data", "behaviour", "target");
   for (const auto& d : made) {
     const auto eps = data::episodes(d);
-    const double mean = data::mean_complete_episode_return(d);  // the cut last episode left out
+    const data::EpisodeReturnStats ret = data::complete_episode_return_stats(d);  // the cut last episode left out
     int terminals = 0, timeouts = 0;
     for (std::size_t i = 0; i < d.terminals.size(); ++i) {
       terminals += d.terminals[i];
       timeouts += d.timeouts[i];
     }
     const std::string name = d.metadata.env + "-" + d.metadata.kind;
-    std::printf("%-26s %10lld %9zu %9d %9d %12.2f %10.1f %10.1f %10.1f\n", name.c_str(),
-                static_cast<long long>(d.size()), eps.size(), terminals, timeouts, mean, d.metadata.data_score,
-                d.metadata.behavior_score, d.metadata.target_score);
+    char range[64];
+    std::snprintf(range, sizeof range, "%.1f..%.1f", ret.min, ret.max);
+    std::printf("%-26s %10lld %9zu %9d %9d %12.2f %9.2f %19s %7.1f %10.1f %7.1f\n", name.c_str(),
+                static_cast<long long>(d.size()), eps.size(), terminals, timeouts, ret.mean, ret.stddev, range,
+                d.metadata.data_score, d.metadata.behavior_score, d.metadata.target_score);
   }
-  std::printf("(mean return and data: the data's episodes but the last, which is usually cut, raw and normalised; "
-              "behaviour: the behaviour policy's normalised mean return on fresh episodes (replay: over its "
-              "finished training episodes); target: what the data were made for)\n");
+  std::printf("(mean return, std, range and data: the data's episodes but the last, which is usually cut, raw "
+              "and normalised (data); behaviour: the behaviour policy's normalised mean return on fresh episodes "
+              "(replay: over its finished training episodes); target: what the data were made for)\n");
 #if defined(SDV_WITH_HDF5)
   if (write)
     for (const auto& d : made) {

@@ -206,6 +206,28 @@ TEST(Episodes, MeanCompleteEpisodeReturnLeavesOutTheCutLastEpisode) {
   EXPECT_TRUE(std::isnan(mean_complete_episode_return(Dataset{})));
 }
 
+TEST(Episodes, ReturnStatsCoverTheEpisodesTheMeanAverages) {
+  Dataset d = chain(9);
+  d.rewards << 1, 2, 3, 4, 5, 6, 7, 8, 9;
+  d.terminals[1] = 1;  // episodes [0,2) return 3, [2,5) return 12, [5,6) return 6, [6,9) 24 (cut)
+  d.timeouts[4] = 1;
+  d.terminals[5] = 1;
+  const EpisodeReturnStats st = complete_episode_return_stats(d);
+  EXPECT_EQ(st.count, 3u);
+  EXPECT_DOUBLE_EQ(st.mean, 7.0);  // (3 + 12 + 6) / 3
+  EXPECT_DOUBLE_EQ(st.stddev, std::sqrt((16.0 + 25.0 + 1.0) / 3.0));
+  EXPECT_DOUBLE_EQ(st.min, 3.0);
+  EXPECT_DOUBLE_EQ(st.max, 12.0);
+  EXPECT_DOUBLE_EQ(mean_complete_episode_return(d), st.mean);
+  const EpisodeReturnStats one = complete_episode_return_stats(chain(3));  // one episode: it is all there is
+  EXPECT_EQ(one.count, 1u);
+  EXPECT_DOUBLE_EQ(one.stddev, 0.0);
+  EXPECT_DOUBLE_EQ(one.min, 3.0);
+  const EpisodeReturnStats none = complete_episode_return_stats(Dataset{});
+  EXPECT_EQ(none.count, 0u);
+  EXPECT_TRUE(std::isnan(none.mean) && std::isnan(none.stddev) && std::isnan(none.min) && std::isnan(none.max));
+}
+
 TEST(Episodes, MismatchedLengthsThrow) {
   Dataset d = chain(5);
   d.timeouts.resize(3);

@@ -10,6 +10,7 @@
 #include <sdv/core/error.hpp>
 #include <sdv/core/types.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -156,16 +157,44 @@ inline std::vector<double> episode_returns(const Dataset& d,
 
 inline std::vector<double> episode_returns(const Dataset& d) { return episode_returns(d, episodes(d)); }
 
-/// Mean return of the data's episodes but the last where there is more than one: a collection (or
-/// a replay buffer) ends by cutting its last episode, whose return would bias the mean. NaN for
-/// empty data. This is the "behaviour level of a dataset" that D4RL-style tables quote.
-inline double mean_complete_episode_return(const Dataset& d) {
-  if (d.size() == 0) return std::numeric_limits<double>::quiet_NaN();
+/// The spread of the returns that mean_complete_episode_return averages (the same episodes): a
+/// dataset's level says little about what an offline learner gets from it without its spread.
+/// All NaN (and count 0) for empty data; stddev is the population's (divides by count).
+struct EpisodeReturnStats {
+  std::size_t count = 0;
+  double mean = std::numeric_limits<double>::quiet_NaN();
+  double stddev = std::numeric_limits<double>::quiet_NaN();
+  double min = std::numeric_limits<double>::quiet_NaN();
+  double max = std::numeric_limits<double>::quiet_NaN();
+};
+
+/// Returns of the data's episodes but the last where there is more than one: a collection (or a
+/// replay buffer) ends by cutting its last episode, whose return would bias the figures.
+inline EpisodeReturnStats complete_episode_return_stats(const Dataset& d) {
+  EpisodeReturnStats st;
+  if (d.size() == 0) return st;
   std::vector<double> r = episode_returns(d);
   if (r.size() > 1) r.pop_back();
-  double sum = 0;
-  for (double x : r) sum += x;
-  return sum / static_cast<double>(r.size());
+  double sum = 0, lo = r.front(), hi = r.front();
+  for (double x : r) {
+    sum += x;
+    lo = std::min(lo, x);
+    hi = std::max(hi, x);
+  }
+  const double mean = sum / static_cast<double>(r.size());
+  double sq = 0;  // two passes: a large mean would swamp one pass's sum of squares
+  for (double x : r) sq += (x - mean) * (x - mean);
+  st.count = r.size();
+  st.mean = mean;
+  st.stddev = std::sqrt(sq / static_cast<double>(r.size()));
+  st.min = lo;
+  st.max = hi;
+  return st;
 }
+
+/// Mean return of the data's episodes but the last where there is more than one (see
+/// complete_episode_return_stats). NaN for empty data. This is the "behaviour level of a dataset"
+/// that D4RL-style tables quote.
+inline double mean_complete_episode_return(const Dataset& d) { return complete_episode_return_stats(d).mean; }
 
 }  // namespace sdv::data
