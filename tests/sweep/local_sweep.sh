@@ -416,6 +416,23 @@ grep -q "done .*diverged after 0 epochs" status_div.txt || { cat status_div.txt;
 "$py" "$tool" collect --out diverge_archive > /dev/null
 grep -q "| pendulum-medium-replay | SDV-n | – | 1 | – ; 1 diverged\|| pendulum-medium-replay | SDV-n | – | 1 | 1 diverged | 0: diverged in epoch 1" diverge_archive/results.md ||
   { cat diverge_archive/results.md; fail "table of a diverged run"; }
+# The epoch in the table is the one the guard names: the temperature check stops a run after its
+# epoch N (epochs_done N), the mean-Q bound inside it (epochs_done N - 1).
+dj=$(find diverge_archive -name diverged.json | head -n 1)
+for case in "5 5 temperature" "4 5 mean-Q"; do
+  set -- $case
+  "$py" - "$dj" "$1" "$2" "$3" <<'PY'
+import json, sys
+p, done, epoch, kind = sys.argv[1], int(sys.argv[2]), sys.argv[3], sys.argv[4]
+rep = json.load(open(p))
+rep["epochs_done"] = done
+rep["diverged"] = f"policy training, epoch {epoch}: {kind} guard (test)"
+json.dump(rep, open(p, "w"))
+PY
+  "$py" "$tool" collect --out diverge_archive > /dev/null
+  grep -q "0: diverged in epoch 5 " diverge_archive/results.md ||
+    { cat diverge_archive/results.md; fail "diverged epoch of the $3 guard (epochs_done $1)"; }
+done
 echo "diverged run: an outcome (diverged.json, not rerun, archived, in the table)"
 
 # 4. Refusals: another sweep's directory, and other settings.
