@@ -252,20 +252,22 @@ echo "killed and rerun: same table, every policy bitwise identical"
 "$py" "$tool" status tiny.sweep --out cut > status.txt
 grep -q "^4 done, 0 running, 0 waiting, 0 failed" status.txt || { cat status.txt; fail "status after the sweep"; }
 # A running run's status carries sdv_train's estimate of the time left, less the log's age.
-mkdir -p eta/p1 eta/p2
-printf '%s\n' "[   5.0s] seed 0 models   3000/500000  T -1.0  g -2.0  V 0.1  Q 0.2  w 1.0  eta 7200s" \
+mkdir -p eta/p1 eta/p1old eta/p2
+printf '%s\n' "[   5.0s] seed 0 models   3000/500000  T -1.0  g -2.0  V 0.1  Q 0.2  w 1.0  phase 1 left <= 7200s" \
   "[   6.0s] seed 0         models    [....................]   1% 3100/500000 steps, 50.0 steps/s, 2h00m left" > eta/p1/run.log
+printf '%s\n' "[   5.0s] seed 0 models   3000/500000  T -1.0  g -2.0  V 0.1  Q 0.2  w 1.0  eta 7200s" > eta/p1old/run.log  # older programs
 printf '%s\n' "[   5.0s] seed 0 models 500000/500000  T -1.0  g -2.0  V 0.1  Q 0.2  w 1.0  eta 0s" \
   "[  15.0s] seed 0 epoch    58/1000  return 1886.47  score 41.06  critic 0.54  penalty 0.950  eta 8307s" > eta/p2/run.log
-touch -d '-600 seconds' eta/p1/run.log eta/p2/run.log
+touch -d '-600 seconds' eta/p1/run.log eta/p1old/run.log eta/p2/run.log
 "$py" - "$tool" <<'PY' || fail "status: time left"
 import importlib.machinery, importlib.util, sys
 loader = importlib.machinery.SourceFileLoader("sdv_sweep", sys.argv[1])
 spec = importlib.util.spec_from_loader("sdv_sweep", loader)
 m = importlib.util.module_from_spec(spec)
 loader.exec_module(m)
-got = (m.time_left("eta/p1"), m.time_left("eta/p2"), m.time_left("eta/none"))
+got = (m.time_left("eta/p1"), m.time_left("eta/p1old"), m.time_left("eta/p2"), m.time_left("eta/none"))
 want = ("; phase 1: at most 1h50m left of its 500000-step budget, then phase 2",
+        "; phase 1: at most 1h50m left of its 500000-step budget, then phase 2",
         "; phase 2: about 2h08m left (epoch 58 of 1000)", "")
 for g, w in zip(got, want):
     if g != w:
