@@ -543,7 +543,8 @@ PYBIND11_MODULE(sdv, m) {
 An offline RL dataset of N transitions (s, a, r, s').
 
 Dataset(observations, actions, rewards, next_observations, terminals, timeouts=None,
-        action_bound=1.0, env="", kind="")
+        action_bound=1.0, env="", kind="", *, behavior_score=nan, data_score=nan,
+        target_score=nan, seed=0)
 
   observations, next_observations  (N, obs_dim) float32 or float64, C-contiguous
   actions                          (N, act_dim) float32 or float64, within +-action_bound
@@ -553,17 +554,33 @@ Dataset(observations, actions, rewards, next_observations, terminals, timeouts=N
 terminals end an episode (no bootstrapping from s'); timeouts are time-limit truncations. The
 arrays are copied once into sdv's double-precision columns and validated: a wrong dtype, shape,
 memory order, a NaN or a flag other than 0/1 raises ValueError naming the array and the index.
-The array properties are read-only views (no copy).)doc")
+The array properties are read-only views (no copy). The keyword-only scores and seed go into
+metadata (and into a file written by save_d4rl): NaN where unknown; an infinite score raises
+sdv.InvalidArgument.)doc")
       .def(py::init([](py::object o, py::object a, py::object r, py::object no, py::object t, py::object to,
-                       double bound, std::string env, std::string kind) {
+                       double bound, std::string env, std::string kind, double behavior_score, double data_score,
+                       double target_score, std::uint64_t seed) {
              data::Dataset d = dataset_from_arrays(o, a, r, no, t, to, bound);
+             // NaN means unknown; an infinite score is no score at all (a division by a zero range upstream).
+             for (auto [name, v] : {std::pair{"behavior_score", behavior_score}, std::pair{"data_score", data_score},
+                                    std::pair{"target_score", target_score}})
+               if (std::isinf(v))
+                 throw InvalidArgument("score is infinite", std::string("Dataset ") + name,
+                                       "a finite normalised score, or NaN for unknown", to_text(v));
              d.metadata.env = std::move(env);
              d.metadata.kind = std::move(kind);
+             d.metadata.behavior_score = behavior_score;
+             d.metadata.data_score = data_score;
+             d.metadata.target_score = target_score;
+             d.metadata.seed = seed;
              return d;
            }),
            py::arg("observations"), py::arg("actions"), py::arg("rewards"), py::arg("next_observations"),
            py::arg("terminals"), py::arg("timeouts") = py::none(), py::arg("action_bound") = 1.0,
-           py::arg("env") = "", py::arg("kind") = "")
+           py::arg("env") = "", py::arg("kind") = "", py::kw_only(),
+           py::arg("behavior_score") = std::numeric_limits<double>::quiet_NaN(),
+           py::arg("data_score") = std::numeric_limits<double>::quiet_NaN(),
+           py::arg("target_score") = std::numeric_limits<double>::quiet_NaN(), py::arg("seed") = std::uint64_t{0})
       .def("__len__", &data::Dataset::size)
       .def_property_readonly("obs_dim", &data::Dataset::obs_dim)
       .def_property_readonly("act_dim", &data::Dataset::act_dim)

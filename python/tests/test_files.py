@@ -33,6 +33,22 @@ def test_d4rl_save_and_load_round_trip(tmp_path):
     assert sdv.load_dataset(path).obs_dim == 3
 
 
+def test_dataset_scores_from_the_constructor_round_trip(tmp_path):
+    a = arrays(dtype=np.float32)
+    d = sdv.Dataset(**a, env="toy", kind="test", behavior_score=44.1, data_score=43.5, target_score=44.3, seed=7)
+    m = d.metadata
+    assert (m["behavior_score"], m["data_score"], m["target_score"], m["seed"]) == (44.1, 43.5, 44.3, 7)
+    path = str(tmp_path / "s.hdf5")
+    d.save_d4rl(path)
+    back = sdv.load_d4rl(path).metadata
+    assert (back["behavior_score"], back["data_score"], back["target_score"], back["seed"]) == (44.1, 43.5, 44.3, 7)
+    assert back["checksum"].startswith("fnv1a64:")
+    with pytest.raises(sdv.InvalidArgument, match="data_score.*infinite.*got inf"):
+        sdv.Dataset(**a, data_score=float("inf"))
+    with pytest.raises(TypeError):  # keyword-only: a positional score would be easy to misplace
+        sdv.Dataset(*a.values(), 1.0, "toy", "test", 44.1)
+
+
 def test_d4rl_bad_file_names_file_and_key(tmp_path):
     path = str(tmp_path / "bad.hdf5")
     with h5py.File(path, "w") as f:
