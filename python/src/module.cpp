@@ -561,7 +561,7 @@ sdv.InvalidArgument.)doc")
                        double bound, std::string env, std::string kind, double behavior_score, double data_score,
                        double target_score, std::uint64_t seed) {
              data::Dataset d = dataset_from_arrays(o, a, r, no, t, to, bound);
-             // NaN means unknown; an infinite score is no score at all (a division by a zero range upstream).
+             // NaN means unknown (what save_d4rl then leaves out); an infinite score is no score.
              for (auto [name, v] : {std::pair{"behavior_score", behavior_score}, std::pair{"data_score", data_score},
                                     std::pair{"target_score", target_score}})
                if (std::isinf(v))

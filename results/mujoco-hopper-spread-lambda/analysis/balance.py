@@ -12,14 +12,14 @@ import os
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 R = os.path.normpath(os.path.join(HERE, "..", ".."))
-RUNS = [  # label, file's scale, lambda, log (seed 0 each)
-    ("survivors file, scale 0.564 (IQL's rule)", 0.564, 5, "mujoco-hopper-survivors/runs/hopper-medium/sdv/s0"),
-    ("survivors file, scale 0.359 (old file's)", 0.359, 5, "mujoco-hopper-survivors/oldscale/runs/hopper-medium/sdv/s0"),
-    ("old 39.9 file (control), scale 0.359", 0.359, 5, "mujoco-hopper-control/runs/hopper-medium/sdv/s0"),
-    ("spread file, scale 0.341", 0.341, 5, "mujoco-hopper-spread/runs/hopper-medium/sdv/s0"),
-    ("spread file, scale 0.341", 0.341, 1.5, "mujoco-hopper-spread-lambda/runs/hopper-medium/sdv@lambda=1.5/s0"),
-    ("spread file, scale 0.341", 0.341, 1, "mujoco-hopper-spread-lambda/runs/hopper-medium/sdv@lambda=1/s0"),
-    ("spread file, scale 0.564 (fixed)", 0.564, 5, "mujoco-hopper-spread-scale/runs/hopper-medium/sdv/s0"),
+RUNS = [  # label (the file and its reward scale), lambda, log (seed 0 each)
+    ("survivors file, scale 0.564 (IQL's rule)", 5, "mujoco-hopper-survivors/runs/hopper-medium/sdv/s0"),
+    ("survivors file, scale 0.359 (old file's)", 5, "mujoco-hopper-survivors/oldscale/runs/hopper-medium/sdv/s0"),
+    ("old 39.9 file (control), scale 0.359", 5, "mujoco-hopper-control/runs/hopper-medium/sdv/s0"),
+    ("spread file, scale 0.341", 5, "mujoco-hopper-spread/runs/hopper-medium/sdv/s0"),
+    ("spread file, scale 0.341", 1.5, "mujoco-hopper-spread-lambda/runs/hopper-medium/sdv@lambda=1.5/s0"),
+    ("spread file, scale 0.341", 1, "mujoco-hopper-spread-lambda/runs/hopper-medium/sdv@lambda=1/s0"),
+    ("spread file, scale 0.564 (fixed)", 5, "mujoco-hopper-spread-scale/runs/hopper-medium/sdv/s0"),
 ]
 
 
@@ -27,7 +27,7 @@ def mean(rows, key):
     return sum(float(r[key]) for r in rows) / len(rows)
 
 
-for label, scale, lam, d in RUNS:
+for label, lam, d in RUNS:
     logs = glob.glob(os.path.join(R, d, "seed*", "policy.csv"))
     if not logs:
         print(f"{label}, lambda {lam}: no log archived yet\n")
