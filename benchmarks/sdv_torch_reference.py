@@ -34,7 +34,8 @@ shared/specs/sdv-algorithm.md):
 Usage:
   PYTHONPATH=build/python /usr/bin/python3 benchmarks/sdv_torch_reference.py \\
       --data /work/runs/datasets-native-seed1/hopper-medium.hdf5 --out /work/runs/torch-ref/s0 --seed 0
-Checkpoints every --checkpoint-every epochs (and every 50 000 phase-1 steps) into --out; run the
+Checkpoints every --checkpoint-every epochs (and every 50 000 phase-1 steps) into --out, and on
+SIGINT / SIGTERM at the next epoch end or phase-1 log row; run the
 same command again to resume. Needs python3-torch (Debian) and sdv's Python module (for the
 dataset and the simulator). Not part of the test suite: a measurement tool.
 """
@@ -42,8 +43,8 @@ dataset and the simulator). Not part of the test suite: a measurement tool.
 import argparse
 import csv
 import json
-import math
 import os
+import signal
 import sys
 import time
 
@@ -493,6 +494,13 @@ def load_fit(path, run):
         sys.exit(f"sdv_torch_reference: {path}: {len(buf) - pos} bytes left over")
 
 
+STOP = []  # set by SIGINT / SIGTERM: checkpoint at the next log row or epoch end, then exit
+
+
+def ask_stop(signum, _frame):
+    STOP.append(signum)
+
+
 def fmt_time(s):
     s = int(s)
     return f"{s // 3600}h{s % 3600 // 60:02d}m" if s >= 3600 else f"{s // 60}m{s % 60:02d}s"
@@ -528,6 +536,9 @@ def main():
           f"{run.r_max:.3f}], alpha {a.alpha}, lambda {a.lam}, f {a.real_ratio}, k {a.horizon}", flush=True)
     start = time.time()
     deadline = start + a.stop_after_minutes * 60 if a.stop_after_minutes > 0 else float("inf")
+    signal.signal(signal.SIGTERM, ask_stop)
+    signal.signal(signal.SIGINT, ask_stop)
+    stopping = lambda: STOP or time.time() > deadline  # noqa: E731
 
     t0, s0 = time.time(), run.model_step
     while run.model_step < a.model_steps:
@@ -540,19 +551,25 @@ def main():
             print(f"[phase 1] {run.model_step}/{a.model_steps} {rate:.0f} steps/s, left "
                   f"{fmt_time((a.model_steps - run.model_step) / rate)}: "
                   + " ".join(f"{k} {v:.4g}" for k, v in row.items() if k != "step"), flush=True)
-            if run.model_step % 50000 == 0 or run.model_step == a.model_steps or time.time() > deadline:
+            if run.model_step % 50000 == 0 or run.model_step == a.model_steps or stopping():
                 run.save(ck)
-            if time.time() > deadline:
-                print("stopping (--stop-after-minutes); run again to resume", flush=True)
+            if stopping():
+                print("stopped and checkpointed; run the same command again to resume", flush=True)
                 return 3
 
     env = sdv.Env(run.env_name)
     log_path = os.path.join(a.out, "policy.csv")
     fields = ["epoch", "score", "eval_len", "eval_fell", "mean_q", "critic_loss", "alpha", "rollout_transitions",
               "rollout_terminated", "rollout_raw_reward", "rollout_penalty", "seconds"]
-    if run.epoch == 0 or not os.path.exists(log_path):
-        with open(log_path, "w", newline="") as f:
-            csv.writer(f).writerow(fields)
+    # The log is rewritten from the checkpoint's history: epochs logged after the last checkpoint
+    # of an interrupted run are run again, not kept twice.
+    tmp = log_path + ".tmp"
+    with open(tmp, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(fields)
+        for row in run.history:
+            w.writerow([row[k] for k in fields])
+    os.replace(tmp, log_path)
     t0, e0 = time.time(), run.epoch
     while run.epoch < a.epochs:
         te = time.time()
@@ -575,10 +592,10 @@ def main():
         print(f"[epoch {run.epoch}/{a.epochs}] score {score:.1f} (len {length:.0f}, fell {fell:.0%}) Q {row['mean_q']:.1f} "
               f"alpha {row['alpha']:.3g} raw r {ro['rollout_raw_reward']:.3f} pen {ro['rollout_penalty']:.3f} "
               f"term {ro['rollout_terminated']:.4f}, left {fmt_time((a.epochs - run.epoch) / rate)}", flush=True)
-        if run.epoch % a.checkpoint_every == 0 or run.epoch == a.epochs or time.time() > deadline:
+        if run.epoch % a.checkpoint_every == 0 or run.epoch == a.epochs or stopping():
             run.save(ck)
-        if time.time() > deadline and run.epoch < a.epochs:
-            print("stopping (--stop-after-minutes); run again to resume", flush=True)
+        if stopping() and run.epoch < a.epochs:
+            print("stopped and checkpointed; run the same command again to resume", flush=True)
             return 3
     last = [h["score"] for h in run.history[-11:]]
     report = dict(score_last11=float(np.mean(last)), epochs=run.epoch, phase1=run.phase1_log[-1] if run.phase1_log else None,
