@@ -501,6 +501,16 @@ def ask_stop(signum, _frame):
     STOP.append(signum)
 
 
+def write_rows(path, rows):
+    """rows (dicts with the same keys) as a CSV file, atomically."""
+    tmp = path + ".tmp"
+    with open(tmp, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(rows[0].keys()))
+        w.writeheader()
+        w.writerows(rows)
+    os.replace(tmp, path)
+
+
 def fmt_time(s):
     s = int(s)
     return f"{s // 3600}h{s % 3600 // 60:02d}m" if s >= 3600 else f"{s // 60}m{s % 60:02d}s"
@@ -547,6 +557,7 @@ def main():
         if run.model_step % 10000 == 0 or run.model_step == a.model_steps:
             row = dict(step=run.model_step, **out, **run.model_fit_rms())
             run.phase1_log.append(row)
+            write_rows(os.path.join(a.out, "phase1.csv"), run.phase1_log)
             rate = (run.model_step - s0) / (time.time() - t0)
             print(f"[phase 1] {run.model_step}/{a.model_steps} {rate:.0f} steps/s, left "
                   f"{fmt_time((a.model_steps - run.model_step) / rate)}: "
