@@ -127,6 +127,14 @@ if(TARGET sdv_train AND TARGET sdv_make_dataset AND EXISTS /usr/bin/python3)
   set_tests_properties(sweep_slurm PROPERTIES TIMEOUT 900 COST 430 SKIP_RETURN_CODE 77 ENVIRONMENT OMP_NUM_THREADS=1)
 endif()
 
+# `sdv_sweep table` (the README's results table from the results folders' results.csv): cells,
+# bars, --into and bad input, on hand-written CSV files (Python alone, a second).
+if(EXISTS /usr/bin/python3)
+  add_test(NAME sweep_table
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/sweep/table.sh ${CMAKE_CURRENT_BINARY_DIR}/sweep_table)
+  set_tests_properties(sweep_table PROPERTIES TIMEOUT 120)
+endif()
+
 # Same seed and thread count: bitwise identical outputs from every program.
 if(TARGET sdv_train AND TARGET sdv_make_dataset AND TARGET sdv_dataset_info)
   add_test(NAME determinism_all_programs
