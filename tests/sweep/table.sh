@@ -86,6 +86,9 @@ echo '{"rows": [{"task": "hopper-big", "folders": ["a"]}]}' | bad "rows[0]: unkn
 echo '{"variants": ["sdv", "cql"], "rows": [{"task": "hopper-medium", "folders": ["a"]}]}' | bad "unknown 'cql'"
 echo '{"rows": [{"task": "hopper-medium", "folders": ["a"], "bar": {"at_least": 1}}]}' | bad "'bar': unknown key 'at_least'"
 echo '{"rows": [{"task": "hopper-medium"}]}' | bad "rows[0]: 'folders' missing"
+echo '{"rows": [{"task": "hopper-medium", "folders": ["a"], "bar": 75}]}' | bad "'bar': expected an object, got int"
+echo '{"rows": [{"task": "hopper-medium", "folders": ["a"], "bar": {"seeds": "3"}}]}' | bad "'bar': seeds: not a valid value: '3'"
+echo '{"rows": [{"task": "hopper-medium", "folders": [3]}]}' | bad "'folders': expected folder names"
 echo '{"rows": [{"task": "hopper-medium", "folders": ["a", "c"]}]}' | bad "no $work/c/results.csv"
 echo '{"rows": [{"task": "hopper-medium", "folders": ["a", "a"]}]}' | bad "hopper-medium SDV is in both a and a"
 set +e; $py "$tool" table missing.json 2> err.txt; rc=$?; set -e
