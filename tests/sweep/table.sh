@@ -27,6 +27,8 @@ hopper-medium,sdv,lambda=1,1,1,99.0,,0:99.0,,,
 walker2d-medium,sdv,,3,3,74.0,3.0,0:71.0;1:73.0;2:78.0,,,
 walker2d-medium,bc,,3,3,72.0,1.0,0:72.0;1:74.0;2:70.0,,,
 halfcheetah-medium-replay,sdv,,2,3,46.0,0.5,0:46.0;1:46.0,,,
+walker2d-medium-replay,sdv,,3,3,90.0,0.0,0:90.0;1:90.0,,,2:epochs=12:last=30.0
+halfcheetah-medium,sdv,,3,3,90.0,0.0,0:90.0;1:90.0,,,2:epochs=1:last=nan
 CSV
 cat > b/results.csv <<CSV
 $head
@@ -39,7 +41,9 @@ cat > spec.json <<'JSON'
    "bar": {"sdv_at_least": 75, "seeds": 3, "above_on_each_seed": ["sdv-n", "bc"]}},
   {"task": "walker2d-medium", "data": "64 (62.1)", "folders": ["a"],
    "bar": {"sdv_at_least": 75, "seeds": 3, "above_on_each_seed": ["sdv-n", "bc"]}},
-  {"task": "halfcheetah-medium-replay", "data": "26.5", "folders": ["a"], "bar": {"sdv_at_least": 45, "seeds": 3}}]}
+  {"task": "halfcheetah-medium-replay", "data": "26.5", "folders": ["a"], "bar": {"sdv_at_least": 45, "seeds": 3}},
+  {"task": "walker2d-medium-replay", "folders": ["a"], "bar": {"sdv_at_least": 75, "seeds": 3}},
+  {"task": "halfcheetah-medium", "folders": ["a"], "bar": {"sdv_at_least": 75, "seeds": 3}}]}
 JSON
 $py "$tool" table spec.json > table.md || fail "table exited $?"
 cat table.md
@@ -53,6 +57,9 @@ has walker2d-medium "**not met**: SDV 74.0 < 75; under BC on seeds 0, 1; SDV-n n
 has walker2d-medium "| not run |"
 has halfcheetah-medium-replay "| partial, 2 of 3: **46.0 ± 0.0** (46.0, 46.0) |"
 has halfcheetah-medium-replay "| undecided (2 of 3 SDV seeds) |"
+has walker2d-medium-replay "| **90.0 ± 0.0** (90.0, 90.0); 1 of 3 diverged (epoch 12) |"
+has walker2d-medium-replay "**not met**: SDV 70.0 < 75"
+has halfcheetah-medium "**not met**: SDV diverged before its first evaluation on seed 2"
 echo "table: cells and bars as computed by hand"
 
 # 2. --into
