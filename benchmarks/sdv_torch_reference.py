@@ -501,13 +501,14 @@ def ask_stop(signum, _frame):
     STOP.append(signum)
 
 
-def write_rows(path, rows):
-    """rows (dicts with the same keys) as a CSV file, atomically."""
+def write_rows(path, fields, rows):
+    """rows (dicts holding at least `fields`) as a CSV file with those columns, atomically."""
     tmp = path + ".tmp"
     with open(tmp, "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=list(rows[0].keys()))
-        w.writeheader()
-        w.writerows(rows)
+        w = csv.writer(f)
+        w.writerow(fields)
+        for row in rows:
+            w.writerow([row[k] for k in fields])
     os.replace(tmp, path)
 
 
@@ -557,7 +558,7 @@ def main():
         if run.model_step % 10000 == 0 or run.model_step == a.model_steps:
             row = dict(step=run.model_step, **out, **run.model_fit_rms())
             run.phase1_log.append(row)
-            write_rows(os.path.join(a.out, "phase1.csv"), run.phase1_log)
+            write_rows(os.path.join(a.out, "phase1.csv"), list(row), run.phase1_log)
             rate = (run.model_step - s0) / (time.time() - t0)
             print(f"[phase 1] {run.model_step}/{a.model_steps} {rate:.0f} steps/s, left "
                   f"{fmt_time((a.model_steps - run.model_step) / rate)}: "
@@ -574,13 +575,7 @@ def main():
               "rollout_terminated", "rollout_raw_reward", "rollout_penalty", "seconds"]
     # The log is rewritten from the checkpoint's history: epochs logged after the last checkpoint
     # of an interrupted run are run again, not kept twice.
-    tmp = log_path + ".tmp"
-    with open(tmp, "w", newline="") as f:
-        w = csv.writer(f)
-        w.writerow(fields)
-        for row in run.history:
-            w.writerow([row[k] for k in fields])
-    os.replace(tmp, log_path)
+    write_rows(log_path, fields, run.history)
     t0, e0 = time.time(), run.epoch
     while run.epoch < a.epochs:
         te = time.time()

@@ -50,7 +50,7 @@ cat table.md
 row() { grep "^| $1 |" table.md || fail "no row for $1"; }
 has() { grep -qF -- "$2" <<< "$(row "$1")" || fail "$1's row lacks: $2"; }
 has hopper-medium "| **80.0 ± 5.0** (75.0, 80.0, 85.0) | 3 of 3 diverged (epochs 7, 9, 11) | **50.0 ± 1.0** (49.0, 50.0, 51.0) |"
-has hopper-medium "| partial, 1 of 3: **60.0** (1 seed) |"
+has hopper-medium "| partial, 1 of 3: **60.0 (1 seed)** |"
 has hopper-medium "| 97.0 / 1.9 / 29.0 | 52.9 / 59.3 | **met** |"
 ! grep -q "99.0" table.md || fail "a grid point (settings lambda=1) came into the protocol's table"
 has walker2d-medium "**not met**: SDV 74.0 < 75; under BC on seeds 0, 1; SDV-n not run (unmeasured)"
