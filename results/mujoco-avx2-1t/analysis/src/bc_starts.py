@@ -6,7 +6,8 @@
 Runs each policy (deterministic, as sdv_train evaluates) on EPISODES fresh episodes (reset seeds
 SEED, SEED+1, ...) and sorts them by normalised score into those that stand (score < 10) and those
 that run (score >= 10), with the forward velocity (observation 8) each kind holds over steps
-100-999; then the dataset's episodes by the same split, in order of collection.
+100-999 and how many episodes flipped over (|root angle, observation 1| > pi/2 at some step); then
+the dataset's episodes by the same split, in order of collection.
 """
 import sys
 
@@ -20,15 +21,16 @@ def episodes(policy, env, n, seed):
     rows = []
     for e in range(n):
         obs, _ = env.reset(seed=seed + e)
-        ret, vel = 0.0, []
+        ret, vel, flipped = 0.0, [], False
         for t in range(env.max_episode_steps):
             obs, r, term, trunc, _ = env.step(policy.act(np.asarray(obs, np.float32)))
             ret += r
+            flipped |= abs(obs[1]) > np.pi / 2
             if t >= 100:
                 vel.append(obs[8])
             if term or trunc:
                 break
-        rows.append((env.normalised_score(ret), float(np.mean(vel)) if vel else float("nan")))
+        rows.append((env.normalised_score(ret), float(np.mean(vel)) if vel else float("nan"), flipped))
     return np.array(rows)
 
 
@@ -47,10 +49,10 @@ def main(argv):
     print(f"{n} deterministic episodes per policy, reset seeds {seed}..{seed + n - 1}; stand: score < {STAND:g}")
     for path in policies:
         rows = episodes(sdv.Policy.load(path), env, n, seed)
-        s, v = rows[:, 0], rows[:, 1]
+        s, v, f = rows[:, 0], rows[:, 1], rows[:, 2] > 0
         print(f"\n{path}\n  score {s.mean():.1f} over all {n}; {split(s)}")
         print(f"  forward velocity over steps 100-999: standing {np.nanmean(v[s < STAND]) if (s < STAND).any() else float('nan'):.2f}, "
-              f"running {np.nanmean(v[s >= STAND]) if (s >= STAND).any() else float('nan'):.2f}")
+              f"running {np.nanmean(v[s >= STAND]) if (s >= STAND).any() else float('nan'):.2f}; flipped over: {(f & (s < STAND)).sum()} standing, {(f & (s >= STAND)).sum()} running")
     d = sdv.load_d4rl(data)
     sc = np.array([env.normalised_score(r) for r in d.episode_returns()])
     print(f"\n{data} ({d.metadata.get('checksum')}): {len(sc)} episodes, score {sc.mean():.1f}; {split(sc)}")
