@@ -29,6 +29,7 @@ walker2d-medium,bc,,3,3,72.0,1.0,0:72.0;1:74.0;2:70.0,,,
 halfcheetah-medium-replay,sdv,,2,3,46.0,0.5,0:46.0;1:46.0,,,
 walker2d-medium-replay,sdv,,3,3,90.0,0.0,0:90.0;1:90.0,,,2:epochs=12:last=30.0
 halfcheetah-medium,sdv,,3,3,90.0,0.0,0:90.0;1:90.0,,,2:epochs=1:last=nan
+halfcheetah-medium,sdv-n,,0,3,,,,,,0:epochs=8:last=0.7;1:epochs=9:last=0.9
 CSV
 cat > b/results.csv <<CSV
 $head
@@ -60,6 +61,7 @@ has halfcheetah-medium-replay "| undecided (2 of 3 SDV seeds) |"
 has walker2d-medium-replay "| **90.0 ± 0.0** (90.0, 90.0); 1 of 3 diverged (epoch 12) |"
 has walker2d-medium-replay "**not met**: SDV 70.0 < 75"
 has halfcheetah-medium "**not met**: SDV diverged before its first evaluation on seed 2"
+has halfcheetah-medium "| partial, 2 of 3: 2 diverged (epochs 8, 9) |"
 echo "table: cells and bars as computed by hand"
 
 # 2. --into
