@@ -75,6 +75,11 @@ if [[ $make_corpus -eq 1 ]]; then
 fi
 
 export UBSAN_OPTIONS=${UBSAN_OPTIONS:-halt_on_error=1:print_stacktrace=1}
+# Reports need source lines to be attributed (classify_report): clang-14's own symbolizer, which
+# the llvm-14 package brings even where no unversioned llvm-symbolizer is on the PATH.
+if [[ -z ${ASAN_SYMBOLIZER_PATH:-} && -x /usr/lib/llvm-14/bin/llvm-symbolizer ]]; then
+  export ASAN_SYMBOLIZER_PATH=/usr/lib/llvm-14/bin/llvm-symbolizer
+fi
 # Leaks inside libhdf5 on corrupt files are HDF5's (tests/fuzz/README.md); sdv's are findings.
 export LSAN_OPTIONS=${LSAN_OPTIONS:-suppressions=$root/tests/fuzz/lsan.supp:print_suppressions=0}
 # Per target: sdv's own readers must never ask for more memory than the file justifies, so a
@@ -88,17 +93,23 @@ asan_options() {
   esac
 }
 malloc_limit() { case $1 in d4rl_hdf5) echo 2048 ;; *) echo 1024 ;; esac; }
-# Which code a crash happened in: reruns the input and reads the first stack frame that is not
-# the sanitizers', libFuzzer's or libc's. Prints "hdf5" (inside libhdf5: HDF5 1.10 parsing a
-# corrupt file; tests/fuzz/README.md), "sdv" (a finding) or "unknown" (treated as a finding).
-classify() {
-  local t=$1 f=$2 report first
-  report=$(ASAN_OPTIONS=${ASAN_OPTIONS:-$(asan_options "$t")} timeout 120 "$out/fuzz_$t" -timeout=10 \
-           -rss_limit_mb=2048 -malloc_limit_mb="$(malloc_limit "$t")" "$f" 2>&1 || true)
+# Which code a crash report points at: the first stack frame that is not the sanitizers',
+# libFuzzer's, libc's or the C/C++ runtime's. Skipped too, so that their caller decides: frames
+# of the fuzz binary without a source line (the sanitizer runtime's interceptors, whatever their
+# name: __interceptor_memcpy, MemcmpInterceptorCommon, ...; sdv's code is built with -g and has
+# lines) and frames in HDF5's filter libraries (zlib, szip/libaec, which only libhdf5 calls). Prints
+# "hdf5 <function> (<error>)" (inside libhdf5: HDF5 1.10 parsing a corrupt file;
+# tests/fuzz/README.md), "sdv" (a finding), "none" (no stack: no crash) or "unknown" (a finding).
+classify_report() {
+  local report=$1 first
   first=$(grep -E '^ *#[0-9]+ 0x[0-9a-f]+ ' <<<"$report" |
-          grep -vE ' in (__sanitizer|__asan|__interceptor|__ubsan|__lsan|fuzzer::|__libc|__GI_|__pthread|pthread_kill|raise|abort|__assert|__memcpy|__memmove|__memset|memcpy|memmove|memset|malloc|calloc|realloc|free|operator new|operator delete|_start)|/libc\.so|libstdc\+\+|ld-linux|libgcc_s|sanitizer_common|compiler-rt' |
+          grep -vE ' in (__sanitizer|__asan|__interceptor|__ubsan|__lsan|fuzzer::|__libc|__GI_|__pthread|pthread_kill|raise|abort|__assert|__memcpy|__memmove|__memset|memcpy|memmove|memset|malloc|calloc|realloc|free|operator new|operator delete|_start)|/libc\.so|/libm\.so|/libz\.so|/libsz\.so|/libaec\.so|libstdc\+\+|ld-linux|libgcc_s|sanitizer_common|compiler-rt|\(/[^ ]*/fuzz_[a-z0-9_]+\+0x[0-9a-f]+\)' |
           head -1)
-  if [[ $first == *libhdf5* ]]; then
+  if [[ -z $(grep -E '^ *#[0-9]+ 0x[0-9a-f]+ ' <<<"$report") ]]; then echo "none"
+  elif ! grep -qE ' in LLVMFuzzerTestOneInput .*tests/fuzz/[a-z0-9_]+\.cpp:[0-9]+' <<<"$report"; then
+    echo "unknown (a stack without source lines: no symbolizer?)"
+  elif [[ -z $first ]]; then echo "unknown"
+  elif [[ $first == *libhdf5* ]]; then
     # Name it by the first libhdf5 function with a symbol (its static functions have none).
     local named
     named=$(grep -E '^ *#[0-9]+ 0x[0-9a-f]+ in H5[A-Za-z0-9_]+ .*libhdf5' <<<"$report" | head -1 | sed -E 's/.* in (H5[A-Za-z0-9_]+) .*/\1/')
@@ -106,6 +117,58 @@ classify() {
   elif [[ $first == *include/sdv/* || $first == *tests/fuzz/* || $first == *LLVMFuzzerTestOneInput* ]]; then echo "sdv"
   else echo "unknown"
   fi
+}
+# classify_report on stacks of the shapes met so far (a wrong attribution either hides a finding
+# or fails CI on libhdf5's crash): checked on every run, before fuzzing.
+check_classifier() {
+  local bin="(/b/build-fuzz/fuzz_d4rl_hdf5+0x93383) (BuildId: de5d)" h5="(/lib/x86_64-linux-gnu/libhdf5_serial.so.103+0x23b4e5) (BuildId: e923)"
+  local top="    #9 0x55d1 in LLVMFuzzerTestOneInput /b/tests/fuzz/fuzz_d4rl_hdf5.cpp:40:34"
+  local -a cases=(
+    "hdf5 H5T_copy (AddressSanitizer: heap-buffer-overflow)|==1==ERROR: AddressSanitizer: heap-buffer-overflow on address 0x6020
+    #0 0x55b5 in __interceptor_memcpy $bin
+    #1 0x7f6d  $h5
+    #2 0x7f6e in H5T_copy $h5
+    #3 0x55d0 in sdv::data::load_d4rl_hdf5(std::string const&) /b/include/sdv/data/d4rl_hdf5.hpp:610:7
+$top"
+    "hdf5 H5O_msg_read_oh (AddressSanitizer: heap-buffer-overflow)|==2==ERROR: AddressSanitizer: heap-buffer-overflow on address 0x6120
+    #0 0x5605 in MemcmpInterceptorCommon(void*, int (*)(void const*, void const*, unsigned long), void const*, void const*, unsigned long) $bin
+    #1 0x5606 in memcmp $bin
+    #2 0x7f32  $h5
+    #3 0x7f33 in H5O_msg_read_oh $h5
+$top"
+    "hdf5 H5Z_pipeline (AddressSanitizer: heap-buffer-overflow)|==3==ERROR: AddressSanitizer: heap-buffer-overflow on address 0x6120
+    #0 0x5605 in __interceptor_memcpy $bin
+    #1 0x7f10 in inflate (/lib/x86_64-linux-gnu/libz.so.1+0xa1b2) (BuildId: 11)
+    #2 0x7f32 in H5Z_pipeline $h5
+$top"
+    "sdv|==4==ERROR: AddressSanitizer: heap-buffer-overflow on address 0x6020
+    #0 0x5605 in MemcmpInterceptorCommon(void*, int (*)(void const*, void const*, unsigned long), void const*, void const*, unsigned long) $bin
+    #1 0x5606 in memcmp $bin
+    #2 0x55d0 in sdv::data::h5::read_vlen_string_raw(long) /b/include/sdv/data/d4rl_hdf5.hpp:350:7
+$top"
+    "none|==5==WARNING: AddressSanitizer failed to allocate 0x20000000000 bytes"
+    "unknown (a stack without source lines: no symbolizer?)|==6==ERROR: AddressSanitizer: heap-buffer-overflow on address 0x6020
+    #0 0x5605 $bin
+    #1 0x5606 $bin
+    #2 0x7f32 in H5T_copy $h5")
+  local c want got
+  for c in "${cases[@]}"; do
+    want=${c%%|*}
+    got=$(classify_report "${c#*|}")
+    if [[ $got != "$want" ]]; then
+      echo "fuzz.sh: classify_report: '$got' for a stack that is '$want':" >&2
+      echo "${c#*|}" >&2
+      exit 1
+    fi
+  done
+}
+check_classifier
+
+# Reruns a kept input alone in a fresh process and classifies what it prints.
+replay() {
+  local t=$1 f=$2
+  ASAN_OPTIONS=${ASAN_OPTIONS:-$(asan_options "$t")} timeout 120 "$out/fuzz_$t" -timeout=10 \
+    -rss_limit_mb=2048 -malloc_limit_mb="$(malloc_limit "$t")" "$f" 2>&1 || true
 }
 
 # A target's temporary input file (/dev/shm or /tmp, named by its process id: tests/fuzz/) is
@@ -131,13 +194,21 @@ for t in "${targets[@]}"; do
   rm -rf "$art"
   mkdir -p "$work" "$art"
   # libhdf5 1.10 crashes inside its own parser on some corrupt files, which sdv cannot prevent
-  # without parsing HDF5 itself: the HDF5 target runs in fork mode and goes on after a crash, and
-  # each crash is then classified (classify above). sdv's own targets stop at the first crash.
-  mode=()
-  [[ $t == d4rl_hdf5 ]] && mode=(-fork=1 -ignore_crashes=1 -ignore_timeouts=1 -ignore_ooms=1)
+  # without parsing HDF5 itself: the HDF5 target runs in fork mode and goes on after a crash.
+  # Each crashed child writes its sanitizer report to $out/reports/<target>/report.<pid>
+  # (log_path), and each kept input is rerun alone; both are classified (classify_report above).
+  # sdv's own targets stop at the first crash.
+  mode=() log_opt=""
+  reports="$out/reports/$t"
+  rm -rf "$reports"
+  if [[ $t == d4rl_hdf5 ]]; then
+    mode=(-fork=1 -ignore_crashes=1 -ignore_timeouts=1 -ignore_ooms=1)
+    mkdir -p "$reports"
+    log_opt=":log_path=$reports/report"
+  fi
   echo "fuzz.sh: fuzzing $t for ${seconds}s (seeds: tests/fuzz/corpus/$t)"
   set +e
-  ASAN_OPTIONS=${ASAN_OPTIONS:-$(asan_options "$t")} \
+  ASAN_OPTIONS="${ASAN_OPTIONS:-$(asan_options "$t")}$log_opt" UBSAN_OPTIONS="$UBSAN_OPTIONS$log_opt" \
   "$out/fuzz_$t" "${mode[@]}" -max_total_time="$seconds" -rss_limit_mb=2048 -malloc_limit_mb="$(malloc_limit "$t")" \
     -timeout=10 -max_len=65536 -seed="${FUZZ_SEED:-1}" -print_final_stats=1 -artifact_prefix="$art" \
     "$work" "tests/fuzz/corpus/$t" >"$out/fuzz_$t.log" 2>&1
@@ -146,22 +217,47 @@ for t in "${targets[@]}"; do
   # Final statistics (fork mode prints its own progress lines instead).
   { grep -E '^(stat::number_of_executed_units|stat::peak_rss_mb)' "$out/fuzz_$t.log" ||
     grep -E '^#[0-9]+: cov: ' "$out/fuzz_$t.log" | tail -1; } | sed "s/^/fuzz.sh: $t: /" || true
-  findings=0 known=0
+  findings=0 known=0 alone=0 inputs=0 reported=0
   declare -A where=()
+  # 1. The reports written when the children crashed (fork mode): the stack of the crash itself.
+  for r in "$reports"/report.*; do
+    [[ -f $r ]] || continue
+    c=$(classify_report "$(cat "$r")")
+    case $c in
+      none) ;;  # warnings only (allocator_may_return_null), no crash
+      hdf5*) reported=$((reported + 1)) ;;
+      *) findings=$((findings + 1))
+         echo "fuzz.sh: FINDING in $t ($c code), the report written when it crashed ($r):" >&2
+         head -n 40 "$r" >&2 ;;
+    esac
+  done
+  # 2. Each kept input, rerun alone.
   for f in "$art"*; do
     [[ -f $f ]] || continue
-    c=$(classify "$t" "$f")
+    inputs=$((inputs + 1))
+    c=$(classify_report "$(replay "$t" "$f")")
     if [[ $c == hdf5* ]]; then
       known=$((known + 1))
       where[${c#hdf5 }]=$(( ${where[${c#hdf5 }]:-0} + 1 ))
+    elif [[ $c == none && ${#mode[@]} -gt 0 ]]; then
+      # It crashed only after the inputs the child ran before it: sdv's loader keeps no state
+      # between calls, libhdf5 does (its free lists and caches, which ASan does not see into).
+      # Such an input is attributed by the report of step 1, below.
+      alone=$((alone + 1))
     else
       findings=$((findings + 1))
       echo "fuzz.sh: FINDING in $t ($c code): reproduce with: $out/fuzz_$t $f" >&2
     fi
   done
-  if [[ $known -gt 0 ]]; then
-    echo "fuzz.sh: $t: $known input(s) crashed inside libhdf5 itself (HDF5 1.10 on corrupt files; see tests/fuzz/README.md), by first HDF5 frame:"
+  if [[ $alone -gt 0 && $reported -lt $inputs ]]; then
+    # Fewer libhdf5 reports than kept inputs: a crash that did not recur alone has no report.
+    findings=$((findings + 1))
+    echo "fuzz.sh: FINDING in $t: $alone input(s) did not crash when rerun alone, and only $reported of $inputs crashes left a report in libhdf5 ($reports)" >&2
+  fi
+  if [[ $known -gt 0 || $alone -gt 0 ]]; then
+    echo "fuzz.sh: $t: $((known + alone)) input(s) crashed inside libhdf5 itself (HDF5 1.10 on corrupt files; see tests/fuzz/README.md), by first HDF5 frame:"
     for w in "${!where[@]}"; do echo "fuzz.sh:   ${where[$w]} x $w"; done
+    [[ $alone -gt 0 ]] && echo "fuzz.sh:   $alone x only after earlier inputs in the same process (libhdf5's state; the crash's own report is in libhdf5)"
   fi
   unset where
   if [[ $findings -gt 0 || ( $rc -ne 0 && ${#mode[@]} -eq 0 ) ]]; then
