@@ -29,8 +29,8 @@ same_table() {
   cmp <(sed -E 's/\| [0-9]+\.[0-9] \+ [0-9]+\.[0-9] \|$/| (hours) |/' "$1") \
       <(sed -E 's/\| [0-9]+\.[0-9] \+ [0-9]+\.[0-9] \|$/| (hours) |/' "$2")
 }
-rm -rf "$work"
-mkdir -p "$work"
+. "$here/work_dir.sh"
+fresh_work_dir "$work"
 cd "$work"
 
 sweep_text() {  # $1 = name; more lines on stdin are appended

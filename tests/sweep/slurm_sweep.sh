@@ -19,8 +19,8 @@ t0=$SECONDS
 say() { echo "[$((SECONDS - t0))s] $*"; }
 
 bash "$here/slurm_localhost.sh" install || exit $?
-rm -rf "$work"
-mkdir -p "$work"
+. "$here/work_dir.sh"
+fresh_work_dir "$work"
 trap 'bash "$here/slurm_localhost.sh" stop "$work/slurm"' EXIT
 bash "$here/slurm_localhost.sh" start "$work/slurm" || exit $?
 export SLURM_CONF="$work/slurm/slurm.conf"

@@ -14,7 +14,8 @@ here=$(cd "$(dirname "$0")" && pwd)
 tool="$here/../../scripts/sdv_sweep"
 py=/usr/bin/python3
 fail() { echo "FAIL: $*"; exit 1; }
-rm -rf "$work"
+. "$here/work_dir.sh"
+fresh_work_dir "$work"
 mkdir -p "$work/a" "$work/b"
 cd "$work"
 head=task,variant,settings,seeds,runs,mean,std,per_seed,paper,d4rl_v2_literature,diverged
@@ -30,6 +31,7 @@ halfcheetah-medium-replay,sdv,,2,3,46.0,0.5,0:46.0;1:46.0,,,
 walker2d-medium-replay,sdv,,3,3,90.0,0.0,0:90.0;1:90.0,,,2:epochs=12:last=30.0
 halfcheetah-medium,sdv,,3,3,90.0,0.0,0:90.0;1:90.0,,,2:epochs=1:last=nan
 halfcheetah-medium,sdv-n,,0,3,,,,,,0:epochs=8:last=0.7;1:epochs=9:last=0.9
+halfcheetah-medium,bc,,0,3,,,,,,
 CSV
 cat > b/results.csv <<CSV
 $head
@@ -62,6 +64,7 @@ has walker2d-medium-replay "| **90.0 ± 0.0** (90.0, 90.0); 1 of 3 diverged (epo
 has walker2d-medium-replay "**not met**: SDV 70.0 < 75"
 has halfcheetah-medium "**not met**: SDV diverged before its first evaluation on seed 2"
 has halfcheetah-medium "| partial, 2 of 3: 2 diverged (epochs 8, 9) |"
+has halfcheetah-medium "| partial, 0 of 3 finished |"
 echo "table: cells and bars as computed by hand"
 
 # 2. --into
