@@ -94,19 +94,32 @@ asan_options() {
 }
 malloc_limit() { case $1 in d4rl_hdf5) echo 2048 ;; *) echo 1024 ;; esac; }
 # Which code a crash report points at: the first stack frame that is not the sanitizers',
-# libFuzzer's, libc's or the C/C++ runtime's. Skipped too, so that their caller decides: frames
-# of the fuzz binary without a source line (the sanitizer runtime's interceptors, whatever their
-# name: __interceptor_memcpy, MemcmpInterceptorCommon, ...; sdv's code is built with -g and has
-# lines) and frames in HDF5's filter libraries (zlib, szip/libaec, which only libhdf5 calls). Prints
-# "hdf5 <function> (<error>)" (inside libhdf5: HDF5 1.10 parsing a corrupt file;
-# tests/fuzz/README.md), "sdv" (a finding), "none" (no stack: no crash) or "unknown" (a finding).
+# libFuzzer's, libc's or the C/C++ runtime's, nor in HDF5's filter libraries (zlib, szip/libaec,
+# which only libhdf5 calls), so that their caller decides. A frame of the fuzz binary itself,
+# "(/path/fuzz_<target>+0x...)", has no source line: it is the sanitizer runtime's (its
+# interceptors, whatever their name: __interceptor_memcpy, strdup, MemcmpInterceptorCommon, ...) or
+# libFuzzer's, and is skipped; sdv's and the target's own code is built with -g and has one, and a
+# report where it has none was not symbolized. Prints "hdf5 <function> (<error>)" (inside libhdf5:
+# HDF5 1.10 parsing a corrupt file; tests/fuzz/README.md), "sdv" (a finding), "none" (no stack: no
+# crash) or "unknown ..." (a finding).
+bin_frame='\(/[^ ]*/fuzz_[a-z0-9_]+\+0x[0-9a-f]+\)'
+runtime_frame="^ *#[0-9]+ 0x[0-9a-f]+ .*$bin_frame"
+unsymbolized_own_frame="^ *#[0-9]+ 0x[0-9a-f]+ in (sdv::|LLVMFuzzerTestOneInput|Eigen::).*$bin_frame"
+nameless_frame="^ *#[0-9]+ 0x[0-9a-f]+ +$bin_frame"
+source_line='\.(c|cc|cpp|h|hpp):[0-9]+'
+# Not symbolized: one of sdv's (or the target's) frames without a source line, or frames without
+# even a name and no source line anywhere in the report.
+unsymbolized() {
+  grep -qE "$unsymbolized_own_frame" <<<"$1" || { grep -qE "$nameless_frame" <<<"$1" && ! grep -qE "$source_line" <<<"$1"; }
+}
 classify_report() {
   local report=$1 first
   first=$(grep -E '^ *#[0-9]+ 0x[0-9a-f]+ ' <<<"$report" |
-          grep -vE ' in (__sanitizer|__asan|__interceptor|__ubsan|__lsan|fuzzer::|__libc|__GI_|__pthread|pthread_kill|raise|abort|__assert|__memcpy|__memmove|__memset|memcpy|memmove|memset|malloc|calloc|realloc|free|operator new|operator delete|_start)|/libc\.so|/libm\.so|/libz\.so|/libsz\.so|/libaec\.so|libstdc\+\+|ld-linux|libgcc_s|sanitizer_common|compiler-rt|\(/[^ ]*/fuzz_[a-z0-9_]+\+0x[0-9a-f]+\)' |
+          grep -vE ' in (__sanitizer|__asan|__interceptor|__ubsan|__lsan|fuzzer::|__libc|__GI_|__pthread|pthread_kill|raise|abort|__assert|__memcpy|__memmove|__memset|memcpy|memmove|memset|malloc|calloc|realloc|free|operator new|operator delete|_start)|/libc\.so|/libm\.so|/libz\.so|/libsz\.so|/libaec\.so|libstdc\+\+|ld-linux|libgcc_s|sanitizer_common|compiler-rt' |
+          grep -vE "$runtime_frame" |
           head -1)
   if [[ -z $(grep -E '^ *#[0-9]+ 0x[0-9a-f]+ ' <<<"$report") ]]; then echo "none"
-  elif ! grep -qE ' in LLVMFuzzerTestOneInput .*tests/fuzz/[a-z0-9_]+\.cpp:[0-9]+' <<<"$report"; then
+  elif unsymbolized "$report"; then
     echo "unknown (a stack without source lines: no symbolizer?)"
   elif [[ -z $first ]]; then echo "unknown"
   elif [[ $first == *libhdf5* ]]; then
@@ -136,6 +149,12 @@ $top"
     #2 0x7f32  $h5
     #3 0x7f33 in H5O_msg_read_oh $h5
 $top"
+    "hdf5 H5MM_xstrdup (AddressSanitizer: heap-buffer-overflow)|==9==ERROR: AddressSanitizer: heap-buffer-overflow on address 0x6120
+    #0 0x5605 in strdup $bin
+    #1 0x7f94 in H5MM_xstrdup $h5
+    #2 0x7f95  $h5
+    #3 0x7f96 in H5O_msg_read_oh $h5
+$top"
     "hdf5 H5Z_pipeline (AddressSanitizer: heap-buffer-overflow)|==3==ERROR: AddressSanitizer: heap-buffer-overflow on address 0x6120
     #0 0x5605 in __interceptor_memcpy $bin
     #1 0x7f10 in inflate (/lib/x86_64-linux-gnu/libz.so.1+0xa1b2) (BuildId: 11)
@@ -146,8 +165,18 @@ $top"
     #1 0x5606 in memcmp $bin
     #2 0x55d0 in sdv::data::h5::read_vlen_string_raw(long) /b/include/sdv/data/d4rl_hdf5.hpp:350:7
 $top"
-    "none|==5==WARNING: AddressSanitizer failed to allocate 0x20000000000 bytes"
+    "hdf5 H5G_traverse (AddressSanitizer: stack-overflow)|==5==ERROR: AddressSanitizer: stack-overflow on address 0x7ffd
+    #0 0x7f30  $h5
+    #1 0x7f31 in H5G_traverse $h5
+    #2 0x7f30  $h5
+    #3 0x7f31 in H5G_traverse $h5"
     "unknown (a stack without source lines: no symbolizer?)|==6==ERROR: AddressSanitizer: heap-buffer-overflow on address 0x6020
+    #0 0x5605 in __interceptor_memcpy $bin
+    #1 0x55d0 in sdv::data::h5::read_numeric(long) $bin
+    #2 0x7f32 in H5Dread $h5
+$top"
+    "none|==7==WARNING: AddressSanitizer failed to allocate 0x20000000000 bytes"
+    "unknown (a stack without source lines: no symbolizer?)|==8==ERROR: AddressSanitizer: heap-buffer-overflow on address 0x6020
     #0 0x5605 $bin
     #1 0x5606 $bin
     #2 0x7f32 in H5T_copy $h5")
