@@ -158,6 +158,25 @@ int run(Env env, const io::Cli& cli) {
   std::printf("(mean return, std, range and data: the data's episodes but the last, which is usually cut, raw "
               "and normalised (data); behaviour: the behaviour policy's normalised mean return on fresh episodes "
               "(replay: over its finished training episodes); target: what the data were made for)\n");
+  // A replay's level is not steered: it is the buffer of the SAC run up to where medium training
+  // stopped. It is shown beside D4RL's and, in the D4RL-level mode, refused as the medium data are.
+  const auto replay_miss = [&](const data::Dataset& d) -> std::string {
+    const double d4rl = data::d4rl_v2_medium_replay_score(d.metadata.env);
+    if (d.metadata.kind != "medium-replay" || std::isnan(d4rl)) return "";
+    const double off = d.metadata.data_score - d4rl;
+    const bool within = std::abs(off) <= tolerance;
+    std::printf("%s-%s: level %.1f against D4RL v2's %.1f (%+.1f: %s the %g of --data-tolerance); it holds SAC's "
+                "first %lld training steps, up to where medium training stopped\n",
+                d.metadata.env.c_str(), d.metadata.kind.c_str(), d.metadata.data_score, d4rl, off,
+                within ? "within" : "NOT within", tolerance, static_cast<long long>(d.size()));
+    if (within || cfg.target_band <= 0) return "";
+    return d.metadata.env + "-" + d.metadata.kind + ": the data's level " + to_text(d.metadata.data_score) +
+           " is not within " + to_text(tolerance) + " of D4RL v2's " + to_text(d4rl) +
+           " (a replay's level is not steered: another --seed trains another SAC)";
+  };
+  std::string replay_error;
+  for (const auto& d : made)
+    if (std::string why = replay_miss(d); !why.empty() && replay_error.empty()) replay_error = why;
 #if defined(SDV_WITH_HDF5)
   if (write)
     for (const auto& d : made) {
@@ -176,6 +195,7 @@ int run(Env env, const io::Cli& cli) {
                         to_text(d.metadata.target_score) +
                         " (more --max-train-steps, another --seed or a wider --target-band may reach it)",
                     kProgram);
+  if (!replay_error.empty()) throw Error(replay_error, kProgram);
   std::printf("total time %.1fs\n", elapsed());
   return 0;
 }
@@ -216,8 +236,9 @@ int main(int argc, char** argv) {
         .option("target-band", "", "0: stop once the deterministic evaluation reaches the target; > 0: once the stochastic "
                                    "policy scores within +-band of it, twice (pendulum: 0; MuJoCo: 1.5)")
         .option("confirm-episodes", "30", "episodes of the second, confirming evaluation (target-band > 0)")
-        .option("data-tolerance", "3", "with target-band > 0: the data's level must be within this of the target, else "
-                                       "the files are written and the program fails")
+        .option("data-tolerance", "3", "with target-band > 0: the data's level must be within this of the target (a "
+                                       "MuJoCo medium-replay: of D4RL v2's medium-replay level), else the files are "
+                                       "written and the program fails")
         .option("fallback-patience", "0", "with target-band > 0: when SAC jumps over the band, stop after this many judged "
                                           "evaluations without one nearer the target than the nearest so far (within "
                                           "--data-tolerance), and collect with that nearest policy if fresh episodes confirm "

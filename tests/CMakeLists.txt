@@ -142,6 +142,13 @@ if(TARGET sdv_train AND TARGET sdv_make_dataset AND TARGET sdv_dataset_info)
             ${CMAKE_CURRENT_BINARY_DIR}/determinism)
   set_tests_properties(determinism_all_programs PROPERTIES TIMEOUT 900 COST 270)
 endif()
+# sdv_make_dataset writes data that miss their level, names the level, and exits 1 (seconds).
+if(TARGET sdv_make_dataset)
+  add_test(NAME make_dataset_levels
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/make_dataset_levels.sh $<TARGET_FILE_DIR:sdv_make_dataset>
+            ${CMAKE_CURRENT_BINARY_DIR}/make_dataset_levels)
+  set_tests_properties(make_dataset_levels PROPERTIES TIMEOUT 300 ENVIRONMENT OMP_NUM_THREADS=1)
+endif()
 # The paper's toy tasks: environments, datasets, and SDV against SDV-n (about a minute).
 sdv_test(sdv_test_toy test_toy.cpp)
 

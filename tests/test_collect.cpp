@@ -298,6 +298,23 @@ TEST(DefaultCollectConfig, MujocoMediumTargetsAreD4rlV2DataLevels) {
   EXPECT_EQ(data::default_collect_config("pendulum").target_band, 0);  // quickstart data unchanged
 }
 
+// The D4RL v2 levels are the normalised mean returns of D4RL's files (Decision Transformer's loader
+// prints the raw means; D4RL's infos.py holds the random and expert reference returns): recomputed
+// here by hand from those raw figures, so a mistyped constant fails.
+TEST(DefaultCollectConfig, D4rlV2LevelsAreTheFilesNormalisedMeanReturns) {
+  struct Row { const char* env; double random, expert, medium_return, replay_return; };
+  const Row rows[] = {{"hopper", -20.272305, 3234.3, 1422.06, 467.30},
+                      {"walker2d", 1.629008, 4592.3, 2852.09, 682.70},
+                      {"halfcheetah", -280.178953, 12135.0, 4770.33, 3093.29}};
+  for (const Row& r : rows) {
+    const envs::ReferenceReturns ref{r.random, r.expert};
+    EXPECT_NEAR(data::d4rl_v2_medium_score(r.env), envs::normalized_score(r.medium_return, ref), 0.05) << r.env;
+    EXPECT_NEAR(data::d4rl_v2_medium_replay_score(r.env), envs::normalized_score(r.replay_return, ref), 0.05)
+        << r.env;
+  }
+  EXPECT_TRUE(std::isnan(data::d4rl_v2_medium_replay_score("pendulum")));
+}
+
 TEST(CollectTrained, ReplayKeepsTerminalsAndTruncations) {
   auto cfg = tiny_config();
   cfg.max_train_steps = 300;

@@ -449,6 +449,17 @@ inline double d4rl_v2_medium_score(const std::string& env_name) {
   return std::numeric_limits<double>::quiet_NaN();
 }
 
+/// The mean normalised return of the episodes in D4RL v2's `<env>-medium-replay-v2` dataset (the
+/// same source); NaN for other environments. A replay's level is not steered: it is whatever the
+/// buffer held when SAC reached medium, so sdv_make_dataset reports it against this figure
+/// instead of failing (another --seed gives another training run).
+inline double d4rl_v2_medium_replay_score(const std::string& env_name) {
+  if (env_name == "hopper") return 15.0;
+  if (env_name == "walker2d") return 14.8;
+  if (env_name == "halfcheetah") return 27.2;
+  return std::numeric_limits<double>::quiet_NaN();
+}
+
 /// Collection settings that suit a built-in environment (sdv_make_dataset's defaults), so every
 /// program makes the same dataset from the same seed. Unknown names get the D4RL-style defaults.
 inline CollectConfig default_collect_config(const std::string& env_name) {
