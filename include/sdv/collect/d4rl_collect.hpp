@@ -450,9 +450,9 @@ inline double d4rl_v2_medium_score(const std::string& env_name) {
 }
 
 /// The mean normalised return of the episodes in D4RL v2's `<env>-medium-replay-v2` dataset (the
-/// same source); NaN for other environments. A replay's level is not steered: it is whatever the
-/// buffer held when SAC reached medium, so sdv_make_dataset reports it against this figure
-/// instead of failing (another --seed gives another training run).
+/// same source); NaN for other environments. A replay's level is not steered (it is whatever the
+/// buffer held when SAC reached medium), so sdv_make_dataset shows it against this figure and,
+/// outside --data-tolerance, refuses it naming both; another --seed trains another SAC.
 inline double d4rl_v2_medium_replay_score(const std::string& env_name) {
   if (env_name == "hopper") return 15.0;
   if (env_name == "walker2d") return 14.8;
