@@ -37,7 +37,7 @@ expect_miss() {
 expect_miss "pendulum medium short of its target" "pendulum-medium" "the data's level" "of the target 50" -- \
   --env pendulum --kind medium --target-band 1 --max-train-steps 300 --steps 300 --hidden 16
 
-if "$make" --help | grep -q "hopper"; then
+if "$make" --help | grep -e "--env " | grep -q "hopper"; then  # the --env line: built with MuJoCo
   # 2000 steps of SAC: a replay far under D4RL v2's hopper-medium-replay level (15.0).
   expect_miss "hopper medium-replay far from D4RL's level" "hopper-medium-replay" "of D4RL v2's 15" \
     "another --seed" -- \
