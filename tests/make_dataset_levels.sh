@@ -12,7 +12,8 @@ make=$bin/sdv_make_dataset
 pass=0 failures=0
 fail() { echo "FAIL: $1"; failures=$((failures + 1)); }
 
-# expect_miss LABEL NEEDLE... -- ARGS: exit 1, every NEEDLE in the message, the file still written.
+# expect_miss LABEL DATASET NEEDLE... -- ARGS: exit 1, DATASET and every NEEDLE in the message, and
+# (in builds with HDF5, where sdv_dataset_info exists) DATASET.hdf5 still written and loadable.
 expect_miss() {
   local label=$1; shift
   local needles=()
@@ -26,8 +27,8 @@ expect_miss() {
   for n in "${needles[@]}"; do
     [[ $msg == *"$n"* ]] || { fail "$label: the message does not name '$n': $msg"; return; }
   done
-  if grep -q "^wrote " "$out.stdout" && ! ls "$out"/*.hdf5 > /dev/null 2>&1; then
-    fail "$label: says it wrote a file that is not there"; return
+  if [[ -x $bin/sdv_dataset_info ]] && ! "$bin/sdv_dataset_info" "$out/${needles[0]}.hdf5" > /dev/null 2>&1; then
+    fail "$label: $out/${needles[0]}.hdf5 was not written (or does not load)"; return
   fi
   pass=$((pass + 1)); echo "ok: $label"
 }
