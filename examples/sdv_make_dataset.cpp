@@ -14,6 +14,7 @@
 #endif
 
 #include "build_info.hpp"
+#include "threads_flag.hpp"
 #include "wait_policy.hpp"
 
 #include <algorithm>
@@ -27,9 +28,6 @@
 #include <string>
 #include <vector>
 
-#if defined(_OPENMP)
-#include <omp.h>
-#endif
 
 using namespace sdv;
 
@@ -257,12 +255,7 @@ int main(int argc, char** argv) {
         .option("behavior-episodes", "100", "episodes that measure each behaviour policy's score");
     cli.version(programs::build_info());
     if (!cli.parse(argc, argv)) return 0;
-    const int threads = static_cast<int>(cli.integer("threads", 1, 256));
-#if defined(_OPENMP)
-    omp_set_num_threads(threads);
-#else
-    (void)threads;
-#endif
+    programs::use_threads_flag(cli);
     const std::string env = cli.str("env");
     const auto it = environments().find(env);
     if (it == environments().end())

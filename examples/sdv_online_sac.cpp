@@ -7,6 +7,7 @@
 #include <sdv/rl/online_trainer.hpp>
 
 #include "build_info.hpp"
+#include "threads_flag.hpp"
 #include "wait_policy.hpp"
 
 #include <chrono>
@@ -14,9 +15,6 @@
 #include <fstream>
 #include <iostream>
 
-#if defined(_OPENMP)
-#include <omp.h>
-#endif
 
 using namespace sdv;
 
@@ -108,12 +106,7 @@ int main(int argc, char** argv) {
     io::declare_compute_flags(cli);
     cli.version(programs::build_info());
     if (!cli.parse(argc, argv)) return 0;
-    const int threads = static_cast<int>(cli.integer("threads", 1, 256));
-#if defined(_OPENMP)
-    omp_set_num_threads(threads);
-#else
-    (void)threads;
-#endif
+    programs::use_threads_flag(cli);
     const std::string env = cli.str("env");
     return envs::with_builtin_environment(env, [&](auto e, auto /*termination*/) { return run(std::move(e), cli); });
   });

@@ -9,6 +9,7 @@
 #include <sdv/io/cli.hpp>
 
 #include "build_info.hpp"
+#include "threads_flag.hpp"
 #include "wait_policy.hpp"
 
 #include <algorithm>
@@ -18,9 +19,6 @@
 #include <string>
 #include <vector>
 
-#if defined(_OPENMP)
-#include <omp.h>
-#endif
 
 using namespace sdv;
 
@@ -213,12 +211,7 @@ int main(int argc, char** argv) {
     }
     cli.version(programs::build_info());
     if (!cli.parse(argc, argv)) return 0;
-    const int threads = static_cast<int>(cli.integer("threads", 1, 256));  // checked with or without OpenMP
-#if defined(_OPENMP)
-    omp_set_num_threads(threads);
-#else
-    (void)threads;
-#endif
+    programs::use_threads_flag(cli);
     const envs::ToyTask task = envs::toy_task_from_string(cli.str("task"));
     Rng data_rng(static_cast<std::uint64_t>(cli.integer("dataset-seed", 0)));
     const double std_b2 = cli.num("discrete-std", 1e-6, 10);

@@ -20,6 +20,7 @@
 #include <sdv/nn/parameter_file.hpp>
 
 #include "build_info.hpp"
+#include "threads_flag.hpp"
 #include "wait_policy.hpp"
 
 #include <algorithm>
@@ -31,9 +32,6 @@
 #include <fstream>
 #include <optional>
 
-#if defined(_OPENMP)
-#include <omp.h>
-#endif
 
 using namespace sdv;
 namespace fs = std::filesystem;
@@ -707,12 +705,7 @@ int main(int argc, char** argv) {
     }
     // Before any thread starts (OpenMP's pool, the progress ticker), so that all inherit the mask.
     io::DeferredSignals signals({SIGINT, SIGTERM});
-    const int threads = static_cast<int>(cli.integer("threads", 1, 256));
-#if defined(_OPENMP)
-    omp_set_num_threads(threads);
-#else
-    (void)threads;
-#endif
+    programs::use_threads_flag(cli);
     const int rc = envs::with_builtin_environment(cli.str("env"), [&](auto env, auto term) { return train(cli, env, term, resuming, args, signals); });
     // A stop asked for after training's last poll finds the work done: taken here, it does not end
     // the process by its default action when the mask is restored on the way out.
