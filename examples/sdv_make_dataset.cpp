@@ -28,7 +28,6 @@
 #include <string>
 #include <vector>
 
-
 using namespace sdv;
 
 namespace {

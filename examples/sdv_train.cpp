@@ -32,7 +32,6 @@
 #include <fstream>
 #include <optional>
 
-
 using namespace sdv;
 namespace fs = std::filesystem;
 

@@ -11,13 +11,14 @@
 namespace sdv::programs {
 
 /// Reads --threads (1 to 256: InvalidArgument, exit code 2, names the flag and the value
-/// otherwise, with or without OpenMP) and makes it OpenMP's thread count. Returns it.
-inline int use_threads_flag(const io::Cli& cli) {
+/// otherwise, with or without OpenMP) and makes it OpenMP's thread count.
+inline void use_threads_flag(const io::Cli& cli) {
   const int threads = static_cast<int>(cli.integer("threads", 1, 256));
 #if defined(_OPENMP)
   omp_set_num_threads(threads);
+#else
+  (void)threads;
 #endif
-  return threads;
 }
 
 }  // namespace sdv::programs
