@@ -294,6 +294,16 @@ rc=0; "$py" "$tool" local partial.sweep --out partial --only 'pendulum-medium/*'
 [ "$rc" -eq 2 ] && grep -q "no pendulum-medium-v2.hdf5 or pendulum-medium.hdf5 in" err.txt ||
   fail "--only a run whose dataset is missing: exit $rc, $(cat err.txt)"
 echo "--only: chosen runs only; a missing dataset of a chosen run refused: $(head -n 1 err.txt)"
+# A sweep on given files needs sdv_train alone in its bin directory; sdv_make_dataset is asked
+# for only where a dataset is still to be generated, naming the task.
+mkdir -p train_only && ln -sf "$bin/sdv_train" train_only/sdv_train
+"$py" "$tool" local partial.sweep --out partial --only 'pendulum-medium-replay/sdv/s0' --bin-dir train_only \
+  > train_only.log 2>&1 || { cat train_only.log; fail "given datasets: sdv_make_dataset asked for"; }
+rc=0; "$py" "$tool" local tiny.sweep --out train_only_gen --bin-dir train_only > /dev/null 2> err.txt || rc=$?
+[ "$rc" -eq 2 ] && grep -q "sdv_make_dataset not found in .*it generates the dataset of pendulum-medium-replay" err.txt ||
+  fail "a dataset to generate without sdv_make_dataset: exit $rc, $(cat err.txt)"
+[ ! -e train_only_gen ] || fail "refused for a missing program, yet $work/train_only_gen was made"
+echo "bin: sdv_make_dataset needed only to generate: $(head -n 1 err.txt)"
 
 # models-from: SDV-b takes SDV-n's phase-1 models (same task, settings, seed). With 2 workers
 # both start at once; SDV-b's waits until SDV-n has written its phase-1 fit, then skips phase 1.
