@@ -1,7 +1,9 @@
 // Scratch (issue 14): a phase-1 fit's transition and guidance models, state normaliser and reward
 // scale as a flat file that benchmarks/sdv_torch_reference.py --fit reads, so that the PyTorch
 // reference runs phase 2 from the very models sdv's phase 2 used.
-//   export_fit FIT.bin OUT.bin [task]        (task: a make_config preset, default hopper-medium)
+//   export_fit FIT.bin OUT.bin [task]        (task: a make_config preset, default hopper-medium;
+//                                             its environment gives the sizes: hopper 11 x 3,
+//                                             walker2d and halfcheetah 17 x 6)
 // Layout, little-endian: "SDVFITX1", u32 predict_delta, f64 reward scale, f64 reward shift,
 // u32 obs_dim, obs_dim f32 mean, obs_dim f32 std (with the + 1e-3), then T and g, each:
 // u32 layers, per layer u32 out, u32 in, out*in f32 weight (row-major, PyTorch's (out, in)),
@@ -45,7 +47,8 @@ int main(int argc, char** argv) {
   }
   try {
     const std::string task = argc > 3 ? argv[3] : "hopper-medium";
-    const algo::SdvConfig cfg = algo::make_config(11, 3, task);
+    const bool hopper = task.rfind("hopper", 0) == 0;
+    const algo::SdvConfig cfg = algo::make_config(hopper ? 11 : 17, hopper ? 3 : 6, task);
     Rng rng(0);
     algo::SdvModels<float> models(cfg.models, data::Normalizer<float>(cfg.models.obs_dim), rng);
     const io::ModelsFileInfo info = io::load_models_file(argv[1], models);
