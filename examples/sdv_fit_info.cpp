@@ -2,11 +2,15 @@
 // learnt, per state dimension, measured on a dataset: how well T and g predict the data, and the
 // double-validation penalty (Eq. 4) on the data's own transitions against the reward it competes
 // with. --compare FILE2 puts a second fit of the same data beside it (e.g. alpha = 10 against
-// alpha = 0: how far the advantage weighting moved each model). Exit codes: 0 done; 2 bad
-// arguments or files.
+// alpha = 0: how far the advantage weighting moved each model). --policy FILE runs a trained
+// policy in the environment and measures the fit on the policy's own transitions beside the data's:
+// the learned MDP a policy trains in is only as good as the models off the data, where it acts.
+// Exit codes: 0 done; 2 bad arguments or files.
 #include <sdv/algo/guidance_follower.hpp>
 #include <sdv/algo/model_errors.hpp>
+#include <sdv/algo/policy.hpp>
 #include <sdv/algo/sdv.hpp>
+#include <sdv/collect/d4rl_collect.hpp>
 #include <sdv/data/d4rl_hdf5.hpp>
 #include <sdv/data/minari_hdf5.hpp>
 #include <sdv/envs/builtin.hpp>
@@ -68,6 +72,79 @@ std::string fmt(double x, const char* f = "%.4f") {
   return b;
 }
 
+/// Fraction of a dataset's action entries at the bounds (|a| >= 0.99): tanh saturated.
+double at_bound(const data::Dataset& d) {
+  return d.actions.size() ? static_cast<double>((d.actions.array().abs() >= 0.99).count()) /
+                                static_cast<double>(d.actions.size())
+                          : 0.0;
+}
+
+/// RMS over the state dimensions of T's per-dimension errors (the reward, last, left out).
+double state_rms(const algo::ModelErrors& e) {
+  double s = 0;
+  for (std::size_t k = 0; k + 1 < e.t_rms.size(); ++k) s += e.t_rms[k] * e.t_rms[k];
+  return e.t_rms.size() > 1 ? std::sqrt(s / static_cast<double>(e.t_rms.size() - 1)) : 0.0;
+}
+
+/// The fit on the data's transitions and on a policy's own, side by side (--policy).
+struct PolicyCheck {
+  std::string path;
+  Index steps = 0, episodes = 0, falls = 0;
+  double mean_score = 0;  // normalised score of the mean return of its complete episodes
+  algo::ModelErrors errors;  // the fit on the policy's transitions
+  algo::TerminationAgreement ends_data, ends_policy;
+  double bound_data = 0, bound_policy = 0;  // action entries at the bounds
+};
+
+template <class Env, class Term>
+PolicyCheck check_policy(const std::string& path, Index steps, const LoadedModels& m, Env env, const Term& term,
+                         const data::Dataset& ds, const data::RewardScale& rs, const algo::ShapingConfig& shaping,
+                         Index samples, std::uint64_t seed) {
+  const algo::Policy policy = algo::load_policy(path);
+  if (policy.obs_dim() != ds.obs_dim() || policy.act_dim() != ds.act_dim())
+    throw InvalidArgument("policy and dataset dimensions disagree", path,
+                          "obs " + to_text(ds.obs_dim()) + ", act " + to_text(ds.act_dim()) + " (dataset)",
+                          "obs " + to_text(policy.obs_dim()) + ", act " + to_text(policy.act_dim()) + " (policy)");
+  if (env.obs_dim() != ds.obs_dim() || env.act_dim() != ds.act_dim())
+    throw InvalidArgument("environment and dataset dimensions disagree", "--env " + env.name(),
+                          "obs " + to_text(ds.obs_dim()) + ", act " + to_text(ds.act_dim()) + " (dataset)",
+                          "obs " + to_text(env.obs_dim()) + ", act " + to_text(env.act_dim()) + " (environment)");
+  PolicyCheck c;
+  c.path = path;
+  rl::TanhGaussianActor<float>::Workspace ws;
+  Rng rng(seed);
+  // Deterministic actions, tanh(mean), as sdv_train's evaluation takes them.
+  const data::Dataset own = data::collect_policy(
+      env, [&](const Eigen::VectorXd& obs, Eigen::VectorXd& action) {
+        policy.act(ws, obs, nullptr);
+        action = ws.action.col(0).cast<double>();
+      },
+      steps, rng, "policy");
+  c.steps = own.size();
+  const auto eps = data::episodes(own);
+  c.episodes = static_cast<Index>(eps.size());
+  for (auto t : own.terminals) c.falls += t;
+  // The score over the complete episodes: a last one that did not fall may have been cut by the
+  // step budget, so it counts only when it is the only one.
+  const auto returns = data::episode_returns(own, eps);
+  const std::size_t complete = returns.size() - (!own.terminals.back() && returns.size() > 1 ? 1 : 0);
+  double sum = 0;
+  for (std::size_t i = 0; i < complete; ++i) sum += returns[i];
+  c.mean_score = envs::normalized_score(sum / static_cast<double>(complete), env.reference_returns());
+  c.errors = algo::measure_model_errors(m.models, own, rs, shaping, own.size(), seed);
+  c.ends_data = algo::measure_termination_agreement(m.models, ds, term, samples, seed);
+  c.ends_policy = algo::measure_termination_agreement(m.models, own, term, own.size(), seed);
+  c.bound_data = at_bound(ds);
+  c.bound_policy = at_bound(own);
+  return c;
+}
+
+/// "k of n (p%)".
+std::string share(Index k, Index n) {
+  const double pct = n ? 100.0 * static_cast<double>(k) / static_cast<double>(n) : 0.0;
+  return to_text(k) + " of " + to_text(n) + (n ? " (" + fmt(pct, "%.1f") + "%)" : "");
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -80,8 +157,11 @@ int main(int argc, char** argv) {
                 "data's own transitions (s' the data's next state, a sample of T, T's mean) against the reward\n"
                 "in the same units. The guidance model does not see the action: its error on the data is the\n"
                 "spread of s' that the behaviour's action noise causes, a floor under the penalty of a policy\n"
-                "that acts as the data does. The model flags must be the run's (its config.json), else the\n"
-                "file is refused naming what differs.");
+                "that acts as the data does. --policy runs a policy trained on the fit in the environment and\n"
+                "measures the same on its own transitions, where the learned MDP is off the data: T's error,\n"
+                "the penalty, actions at the bounds, and whether the rollouts' termination function on T's\n"
+                "next state ends the episodes the environment ended. The model flags must be the run's (its\n"
+                "config.json), else the file is refused naming what differs.");
     cli.option("models", "", "a fit.bin or models.bin written by sdv_train")
         .option("dataset", "", "the D4RL-layout HDF5 file (or Minari dataset) the fit was trained on")
         .option("preset", "", "the run's preset (architectures, normalisation, reward scaling, lambda); default: "
@@ -101,9 +181,12 @@ int main(int argc, char** argv) {
         .option("compare", "", "a second fit.bin or models.bin of the same data, shown beside the first")
         .option("follow", "0", "episodes of g's follower in the environment: each step the action whose T-predicted next "
                                "state is nearest g's mean (0: off)")
-        .option("env", "", "environment for --follow (default: the dataset's, from its metadata)")
+        .option("env", "", "environment for --follow and --policy (default: the dataset's, from its metadata)")
         .option("candidates", "512", "candidate actions per search round of the follower (3 rounds)")
-        .option("seed", "0", "seed of T's samples and of the follower's episodes and search")
+        .option("policy", "", "a policy.bin trained on this fit: measure the fit on the policy's own transitions in the "
+                              "environment (deterministic actions, as evaluation), beside the data's")
+        .option("policy-steps", "10000", "environment steps of --policy (episodes restart as they end)")
+        .option("seed", "0", "seed of T's samples and of the follower's and the policy's episodes")
         .option("json", "", "also write the figures to this JSON file");
     cli.version(programs::build_info());
     if (!cli.parse(argc, argv)) return 0;
@@ -115,6 +198,7 @@ int main(int argc, char** argv) {
       throw InvalidArgument("unknown --penalty-norm '" + norm_name + "'", "sdv_fit_info", "l2 or l1", norm_name);
     const Index samples = cli.integer("samples", 1, 100000000);
     const int follow = static_cast<int>(cli.integer("follow", 0, 1000000));
+    const Index policy_steps = cli.integer("policy-steps", 1, 100000000);
     const Index candidates = cli.integer("candidates", 1, 1 << 20);
     const auto seed = static_cast<std::uint64_t>(cli.integer("seed", 0, INT64_MAX));
     const std::string out_json = cli.str("json");
@@ -152,8 +236,15 @@ int main(int argc, char** argv) {
     // g's follower, for each fit, in the environment the data came from.
     std::vector<algo::FollowerResult> followed;
     std::string env_name = cli.str("env");
+    if (env_name.empty() && (follow > 0 || cli.has("policy")))
+      env_name = ds.metadata.env.substr(0, ds.metadata.env.find('-'));
+    std::optional<PolicyCheck> pc;
+    if (cli.has("policy")) {
+      pc = envs::with_builtin_environment(env_name, [&](auto env, auto term) {
+        return check_policy(cli.str("policy"), policy_steps, a, std::move(env), term, ds, rs, cfg.shaping, samples, seed);
+      });
+    }
     if (follow > 0) {
-      if (env_name.empty()) env_name = ds.metadata.env.substr(0, ds.metadata.env.find('-'));
       algo::FollowerConfig fc;
       fc.candidates = candidates;
       fc.norm = cfg.shaping.norm;
@@ -188,7 +279,7 @@ int main(int argc, char** argv) {
     std::cout << "dataset:     " << source << " (" << ds.size() << " transitions, " << e.transitions
               << " measured), preset " << preset << "\n\n"
               << "dim   data std   T rms (norm.)   g rms (norm.)   g rms (raw)   share of g's sq. error"
-              << (dist ? "   |mu_T - mu_T'|   |mu_g - mu_g'|" : "") << "\n";
+              << (dist ? "   |mu_T - mu_T'|   |mu_g - mu_g'|" : "") << (pc ? "   T rms on the policy's" : "") << "\n";
     double g_total = 0;
     for (double x : e.g_rms) g_total += x * x;
     for (Index k = 0; k < O; ++k) {
@@ -200,6 +291,10 @@ int main(int argc, char** argv) {
       std::cout << line;
       if (dist) {
         std::snprintf(line, sizeof line, "   %14.4f   %14.4f", dist->t_rms[i], dist->g_rms[i]);
+        std::cout << line;
+      }
+      if (pc) {
+        std::snprintf(line, sizeof line, "   %22.4f", pc->errors.t_rms[i]);
         std::cout << line;
       }
       std::cout << "\n";
@@ -216,6 +311,39 @@ int main(int argc, char** argv) {
               << "  s' T's mean:              " << fmt(e.dist_t_mean) << "  -> penalty " << fmt(lam * e.dist_t_mean) << "\n"
               << "  against the data's mean reward " << fmt(e.reward_mean) << ": shaped reward "
               << fmt(e.reward_mean - lam * e.dist_sample) << "\n";
+
+    if (pc) {
+      const auto& p = *pc;
+      const auto& pe = p.errors;
+      const auto O_ = static_cast<std::size_t>(O);
+      std::cout << "\nthe policy's own transitions (" << p.path << ", deterministic, in " << env_name << "): " << p.steps
+                << " steps, " << p.episodes << " episodes, " << p.falls << " ended by a fall, mean length "
+                << fmt(static_cast<double>(p.steps) / static_cast<double>(p.episodes), "%.1f") << ", score "
+                << fmt(p.mean_score, "%.1f") << "\n"
+                << "                                        the data      the policy's\n"
+                << "  T's rms error, states (norm., rms)  " << fmt(state_rms(e), "%10.4f") << "    "
+                << fmt(state_rms(pe), "%10.4f") << "\n"
+                << "  T's rms error, reward               " << fmt(e.t_rms[O_], "%10.4f") << "    " << fmt(pe.t_rms[O_], "%10.4f")
+                << "\n"
+                << "  reward (model units), T's mean      " << fmt(e.reward_mean, "%10.4f") << "    "
+                << fmt(pe.reward_mean, "%10.4f") << "   (T: " << fmt(e.t_reward_mean) << ", " << fmt(pe.t_reward_mean) << ")\n"
+                << "  penalty, s' sampled from T          " << fmt(lam * e.dist_sample, "%10.4f") << "    "
+                << fmt(lam * pe.dist_sample, "%10.4f") << "\n"
+                << "  penalty, s' the real next state     " << fmt(lam * e.dist_data, "%10.4f") << "    "
+                << fmt(lam * pe.dist_data, "%10.4f") << "\n"
+                << "  action entries at the bounds        " << fmt(100 * p.bound_data, "%9.1f%%") << "    "
+                << fmt(100 * p.bound_policy, "%9.1f%%") << "\n"
+                << "terminations (the rollouts' termination function on T's next state, against the environment's):\n";
+      for (int i = 0; i < 2; ++i) {
+        const algo::TerminationAgreement& t = i == 0 ? p.ends_data : p.ends_policy;
+        std::cout << "  " << (i == 0 ? "the data:     " : "the policy's: ") << t.terminal << " of " << t.transitions
+                  << " transitions end the episode; T's sample ends " << share(t.sample_ends_terminal, t.terminal)
+                  << " of them and " << share(t.sample_ends_other, t.transitions - t.terminal) << " of the others; T's mean "
+                  << share(t.mean_ends_terminal, t.terminal) << " and " << share(t.mean_ends_other, t.transitions - t.terminal)
+                  << "; the function on the real s' agrees with the flags on " << share(t.function_agrees, t.transitions)
+                  << "\n";
+      }
+    }
 
     for (std::size_t i = 0; i < followed.size(); ++i) {
       const auto& f = followed[i];
@@ -247,6 +375,37 @@ int main(int argc, char** argv) {
         kv.push_back({"compare", Json::str(cli.str("compare"))});
         kv.push_back({"compare_t_rms", Json::array(dist->t_rms)});
         kv.push_back({"compare_g_rms", Json::array(dist->g_rms)});
+      }
+      if (pc) {
+        const auto ends = [](const algo::TerminationAgreement& t) {
+          return Json::object({{"transitions", Json::num(static_cast<double>(t.transitions))},
+                               {"terminal", Json::num(static_cast<double>(t.terminal))},
+                               {"function_agrees", Json::num(static_cast<double>(t.function_agrees))},
+                               {"sample_ends_terminal", Json::num(static_cast<double>(t.sample_ends_terminal))},
+                               {"sample_ends_other", Json::num(static_cast<double>(t.sample_ends_other))},
+                               {"mean_ends_terminal", Json::num(static_cast<double>(t.mean_ends_terminal))},
+                               {"mean_ends_other", Json::num(static_cast<double>(t.mean_ends_other))}},
+                              4);
+        };
+        const auto& p = *pc;
+        kv.push_back({"policy", Json::object({{"path", Json::str(p.path)},
+                                              {"env", Json::str(env_name)},
+                                              {"steps", Json::num(static_cast<double>(p.steps))},
+                                              {"episodes", Json::num(static_cast<double>(p.episodes))},
+                                              {"falls", Json::num(static_cast<double>(p.falls))},
+                                              {"score", Json::num(p.mean_score)},
+                                              {"t_rms", Json::array(p.errors.t_rms)},
+                                              {"g_rms", Json::array(p.errors.g_rms)},
+                                              {"reward_mean", Json::num(p.errors.reward_mean)},
+                                              {"t_reward_mean", Json::num(p.errors.t_reward_mean)},
+                                              {"dist_data", Json::num(p.errors.dist_data)},
+                                              {"dist_sample", Json::num(p.errors.dist_sample)},
+                                              {"dist_t_mean", Json::num(p.errors.dist_t_mean)},
+                                              {"actions_at_bound", Json::num(p.bound_policy)},
+                                              {"data_actions_at_bound", Json::num(p.bound_data)},
+                                              {"terminations", ends(p.ends_policy)},
+                                              {"data_terminations", ends(p.ends_data)}},
+                                             2)});
       }
       for (std::size_t i = 0; i < followed.size(); ++i) {
         const std::string k = i == 0 ? "follower" : "compare_follower";

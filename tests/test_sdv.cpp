@@ -1114,6 +1114,49 @@ TEST(ModelErrors, DistanceBetweenTwoFitsIsTheDifferenceOfTheirMeansAndNeedsTheSa
   EXPECT_THROW(algo::measure_model_errors(a, wrong, data::RewardScale{}, algo::ShapingConfig{}, 10), InvalidArgument);
 }
 
+TEST(ModelErrors, TerminationAgreementCountsWhereTheModelEndsWhatTheDataEnded) {
+  // Six transitions, two flagged terminal; the function ends a transition whose next state's first
+  // coordinate passes 1. On the data's own next states it agrees with the flags on 4 of 6: the
+  // second terminal one (column 4) stays below 1, and column 1, not terminal, passes it.
+  data::Dataset d;
+  d.observations.resize(2, 6);
+  d.observations << 0.1, 0.4, -0.2, 0.8, 0.3, 0.0, 1.0, 2.0, 1.5, 0.5, 3.0, 1.0;
+  d.next_observations.resize(2, 6);
+  d.next_observations << 0.2, 1.5, 0.5, 1.9, 0.4, 0.1, 1.2, 2.5, 1.0, 0.0, 2.0, 1.0;
+  d.actions = Eigen::MatrixXd::Constant(1, 6, 0.2);
+  d.rewards = Eigen::VectorXd::Ones(6);
+  d.terminals = {0, 0, 0, 1, 1, 0};
+  d.timeouts.assign(6, 0);
+  const auto past_one = [](const Matrix<double>&, const Matrix<double>&, const Matrix<double>& next, Vector<double>& done) {
+    for (Index j = 0; j < next.cols(); ++j) done(j) = next(0, j) > 1.0 ? 1.0 : 0.0;
+  };
+  Vector<double> t_out(3), g_out(2);
+  g_out << 0.0, 0.0;
+  // T's next state 10 stds above the data's mean (raw about 3.5): it ends every transition.
+  t_out << 10.0, 0.0, 1.0;
+  auto r = algo::measure_termination_agreement(constant_models(d, t_out, g_out), d, past_one, 100);
+  EXPECT_EQ(r.transitions, 6);
+  EXPECT_EQ(r.terminal, 2);
+  EXPECT_EQ(r.function_agrees, 4);  // columns 0, 2, 3, 5 (1 ends unflagged, 4 is flagged but does not end)
+  EXPECT_EQ(r.sample_ends_terminal, 2);
+  EXPECT_EQ(r.sample_ends_other, 4);
+  EXPECT_EQ(r.mean_ends_terminal, 2);
+  EXPECT_EQ(r.mean_ends_other, 4);
+  // 10 stds below: it ends none, so the learned MDP would never show a fall.
+  t_out(0) = -10.0;
+  r = algo::measure_termination_agreement(constant_models(d, t_out, g_out), d, past_one, 100);
+  EXPECT_EQ(r.function_agrees, 4);
+  EXPECT_EQ(r.sample_ends_terminal + r.sample_ends_other + r.mean_ends_terminal + r.mean_ends_other, 0);
+  // Fewer samples than transitions: evenly spaced columns 0, 2, 4 (one terminal).
+  t_out(0) = 10.0;
+  r = algo::measure_termination_agreement(constant_models(d, t_out, g_out), d, past_one, 3);
+  EXPECT_EQ(r.transitions, 3);
+  EXPECT_EQ(r.terminal, 1);
+  EXPECT_EQ(r.function_agrees, 2);
+  EXPECT_EQ(r.sample_ends_terminal, 1);
+  EXPECT_EQ(r.sample_ends_other, 2);
+}
+
 TEST(GuidanceFollower, TakesTheActionWhosePredictedNextStateIsNearestTheGuidanceMean) {
   // T (identity activations) predicts s' = 0.5 s + a and reward 0; g says s' = 0.3 whatever s.
   // From s = 0.4 the follower should act a = 0.3 - 0.2 = 0.1; no action reaches 1.9 (a <= 1).

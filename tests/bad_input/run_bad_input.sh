@@ -381,6 +381,7 @@ fi
 FI=sdv_fit_info
 generic $FI --json
 numeric $FI --json samples 0 -3 2.5
+numeric $FI --json policy-steps 0 -3 2.5
 numeric $FI --json t-width 0 70000
 numeric $FI --json g-depth 0 65
 numeric $FI --json predict-delta 2 -1
@@ -473,6 +474,19 @@ if [[ $have_hdf5 -eq 1 ]]; then
     accept "the tiny run's fit" $FI "${fit_args[@]}" --t-width 8 --g-width 8 --json "$fi_json"
     [[ ! -x "$bin/$FI" || -f $fi_json ]] || fail "$FI tiny fit (control)" "no $fi_json"
     reject "fit of another width" "architecture in file differs" "" $FI "${fit_args[@]}"
+    # The fit on the tiny run's own policy in Pendulum (300 steps: one complete episode and a cut one).
+    fp_json="$work/runs/fit_info_policy.json"
+    accept "the tiny run's fit on its policy" $FI "${fit_args[@]}" --t-width 8 --g-width 8 \
+      --policy "$ok_out/seed0/policy.bin" --policy-steps 300 --json "$fp_json"
+    if [[ -x "$bin/$FI" ]]; then
+      grep -q '"steps": 300' "$fp_json" 2>/dev/null && grep -q '"episodes": 2' "$fp_json" ||
+        fail "$FI --policy (control)" "no policy section with 300 steps in 2 episodes in $fp_json"
+    fi
+    reject "--policy missing" "$F/absent.bin" "" $FI "${fit_args[@]}" --t-width 8 --g-width 8 --policy "$F/absent.bin"
+    reject "--policy of a models file" "not a policy file" "" $FI "${fit_args[@]}" --t-width 8 --g-width 8 \
+      --policy "$ok_out/seed0/models.bin"
+    reject "--policy in another environment" "dimensions disagree" "" $FI "${fit_args[@]}" --t-width 8 --g-width 8 \
+      --policy "$ok_out/seed0/policy.bin" --env toy-continuous
     reject "fit of another reward scale" "another scale" "" $FI "${fit_args[@]}" --t-width 8 --g-width 8 --reward-scale 0.25
     reject "fit of a policy file" "policy.bin" "" $FI --models "$ok_out/seed0/policy.bin" --dataset "$F/good-pendulum.hdf5" \
       --preset pendulum-medium --t-width 8 --g-width 8

@@ -11,6 +11,7 @@
 #include <sdv/core/rng.hpp>
 #include <sdv/data/dataset.hpp>
 #include <sdv/data/normalizer.hpp>
+#include <sdv/envs/termination.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -29,6 +30,19 @@ struct ModelErrors {
   double dist_data = 0;    // the data's next state
   double dist_sample = 0;  // a sample of T(s, a): what a rollout with the data's own action pays / lambda
   double dist_t_mean = 0;  // T's mean
+};
+
+/// Whether the learned MDP ends the episodes the environment ended: the termination function (the
+/// one rollouts use) applied to a sample of T(s, a) and to T's mean, on a dataset's transitions,
+/// against the data's own terminal flags. A policy that falls in the environment but not in its
+/// rollouts is never told that falling ends the return. Applied to the data's own next states the
+/// function must agree with the flags: that count checks the function against the environment.
+struct TerminationAgreement {
+  Index transitions = 0;        // transitions measured
+  Index terminal = 0;           // of them, terminal in the data (the environment ended the episode)
+  Index function_agrees = 0;    // of them, where the function on the data's own s' gives the data's flag
+  Index sample_ends_terminal = 0, sample_ends_other = 0;  // T's sample ends: terminal ones, the others
+  Index mean_ends_terminal = 0, mean_ends_other = 0;      // the same with T's mean
 };
 
 /// Two fits of the same data side by side: RMS over the data's transitions of the difference of
@@ -137,6 +151,60 @@ ModelErrors measure_model_errors(const SdvModels<S>& m, const data::Dataset& d, 
   e.dist_sample /= n;
   e.dist_t_mean /= n;
   return e;
+}
+
+/// TerminationAgreement of `m` on `samples` evenly spaced transitions of `d` under `term` (raw
+/// states, as in rollouts). `seed` drives T's samples only.
+template <class S, class Termination>
+  requires envs::TerminationFunction<Termination, S>
+TerminationAgreement measure_termination_agreement(const SdvModels<S>& m, const data::Dataset& d, const Termination& term,
+                                                   Index samples = 20000, std::uint64_t seed = 0) {
+  const char* where = "measure_termination_agreement";
+  detail::check_dims(m.cfg, d, where);
+  const Index O = m.cfg.obs_dim, A = m.cfg.act_dim;
+  const auto idx = detail::evenly_spaced(d.size(), samples, where);
+  const Index chunk = 1024;
+  Matrix<S> t_in, next, sample, obs, act, next_raw;
+  Vector<S> done;
+  typename models::GaussianMlp<S>::Workspace tw;
+  Rng rng(seed);
+  TerminationAgreement r;
+  r.transitions = static_cast<Index>(idx.size());
+  // done flags for raw next states `next_raw` of the chunk's (obs, act)
+  auto ends = [&](Index n) {
+    done.resize(n);
+    term(obs, act, next_raw, done);
+  };
+  for (Index begin = 0; begin < static_cast<Index>(idx.size()); begin += chunk) {
+    detail::load_chunk(m, d, idx, begin, chunk, t_in, next);
+    const Index n = t_in.cols();
+    obs.resize(O, n);
+    act = t_in.bottomRows(A);
+    for (Index j = 0; j < n; ++j) obs.col(j) = d.observations.col(idx[static_cast<std::size_t>(begin + j)]).cast<S>();
+    m.transition.forward(tw, t_in);
+    sample.resize(O + 1, n);
+    m.transition.sample(tw, rng, sample);
+    std::vector<char> terminal(static_cast<std::size_t>(n));
+    for (Index j = 0; j < n; ++j) {
+      terminal[static_cast<std::size_t>(j)] = d.terminals[static_cast<std::size_t>(idx[static_cast<std::size_t>(begin + j)])] != 0;
+      r.terminal += terminal[static_cast<std::size_t>(j)];
+    }
+    next_raw = next;
+    m.state_norm.denormalize(next_raw);
+    ends(n);
+    for (Index j = 0; j < n; ++j) r.function_agrees += (done(j) != S(0)) == (terminal[static_cast<std::size_t>(j)] != 0);
+    for (int use_mean = 0; use_mean < 2; ++use_mean) {
+      next_raw = use_mean ? Matrix<S>(tw.mean.topRows(O)) : Matrix<S>(sample.topRows(O));
+      if (m.cfg.predict_delta) next_raw += t_in.topRows(O);
+      m.state_norm.denormalize(next_raw);
+      ends(n);
+      Index& on_terminal = use_mean ? r.mean_ends_terminal : r.sample_ends_terminal;
+      Index& on_other = use_mean ? r.mean_ends_other : r.sample_ends_other;
+      for (Index j = 0; j < n; ++j)
+        if (done(j) != S(0)) ++(terminal[static_cast<std::size_t>(j)] ? on_terminal : on_other);
+    }
+  }
+  return r;
 }
 
 /// How far apart two fits of the same data are (e.g. alpha = 10 against alpha = 0: how much the
