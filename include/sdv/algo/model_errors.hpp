@@ -157,8 +157,9 @@ ModelErrors measure_model_errors(const SdvModels<S>& m, const data::Dataset& d, 
 /// states, as in rollouts). `seed` drives T's samples only.
 template <class S, class Termination>
   requires envs::TerminationFunction<Termination, S>
-TerminationAgreement measure_termination_agreement(const SdvModels<S>& m, const data::Dataset& d, const Termination& term,
-                                                   Index samples = 20000, std::uint64_t seed = 0) {
+TerminationAgreement measure_termination_agreement(const SdvModels<S>& m, const data::Dataset& d,
+                                                   const Termination& term, Index samples = 20000,
+                                                   std::uint64_t seed = 0) {
   const char* where = "measure_termination_agreement";
   detail::check_dims(m.cfg, d, where);
   const Index O = m.cfg.obs_dim, A = m.cfg.act_dim;
@@ -166,6 +167,7 @@ TerminationAgreement measure_termination_agreement(const SdvModels<S>& m, const 
   const Index chunk = 1024;
   Matrix<S> t_in, next, sample, obs, act, next_raw;
   Vector<S> done;
+  std::vector<char> terminal;
   typename models::GaussianMlp<S>::Workspace tw;
   Rng rng(seed);
   TerminationAgreement r;
@@ -179,20 +181,23 @@ TerminationAgreement measure_termination_agreement(const SdvModels<S>& m, const 
     detail::load_chunk(m, d, idx, begin, chunk, t_in, next);
     const Index n = t_in.cols();
     obs.resize(O, n);
+    next_raw.resize(O, n);
     act = t_in.bottomRows(A);
-    for (Index j = 0; j < n; ++j) obs.col(j) = d.observations.col(idx[static_cast<std::size_t>(begin + j)]).cast<S>();
+    terminal.assign(static_cast<std::size_t>(n), 0);
+    for (Index j = 0; j < n; ++j) {
+      const Index i = idx[static_cast<std::size_t>(begin + j)];
+      obs.col(j) = d.observations.col(i).cast<S>();
+      // The data's own next state, not a round trip through the normaliser.
+      next_raw.col(j) = d.next_observations.col(i).cast<S>();
+      terminal[static_cast<std::size_t>(j)] = d.terminals[static_cast<std::size_t>(i)] != 0;
+      r.terminal += terminal[static_cast<std::size_t>(j)];
+    }
+    ends(n);
+    for (Index j = 0; j < n; ++j)
+      r.function_agrees += (done(j) != S(0)) == (terminal[static_cast<std::size_t>(j)] != 0);
     m.transition.forward(tw, t_in);
     sample.resize(O + 1, n);
     m.transition.sample(tw, rng, sample);
-    std::vector<char> terminal(static_cast<std::size_t>(n));
-    for (Index j = 0; j < n; ++j) {
-      terminal[static_cast<std::size_t>(j)] = d.terminals[static_cast<std::size_t>(idx[static_cast<std::size_t>(begin + j)])] != 0;
-      r.terminal += terminal[static_cast<std::size_t>(j)];
-    }
-    next_raw = next;
-    m.state_norm.denormalize(next_raw);
-    ends(n);
-    for (Index j = 0; j < n; ++j) r.function_agrees += (done(j) != S(0)) == (terminal[static_cast<std::size_t>(j)] != 0);
     for (int use_mean = 0; use_mean < 2; ++use_mean) {
       next_raw = use_mean ? Matrix<S>(tw.mean.topRows(O)) : Matrix<S>(sample.topRows(O));
       if (m.cfg.predict_delta) next_raw += t_in.topRows(O);
