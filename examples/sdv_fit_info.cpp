@@ -121,16 +121,10 @@ PolicyCheck check_policy(const std::string& path, Index steps, const LoadedModel
       },
       steps, rng, "policy");
   c.steps = own.size();
-  const auto eps = data::episodes(own);
-  c.episodes = static_cast<Index>(eps.size());
+  c.episodes = static_cast<Index>(data::episodes(own).size());
   for (auto t : own.terminals) c.falls += t;
-  // The score over the complete episodes: a last one that did not fall may have been cut by the
-  // step budget, so it counts only when it is the only one.
-  const auto returns = data::episode_returns(own, eps);
-  const std::size_t complete = returns.size() - (!own.terminals.back() && returns.size() > 1 ? 1 : 0);
-  double sum = 0;
-  for (std::size_t i = 0; i < complete; ++i) sum += returns[i];
-  c.mean_score = envs::normalized_score(sum / static_cast<double>(complete), env.reference_returns());
+  // The score over the complete episodes, as a dataset's level: the step budget cuts the last.
+  c.mean_score = envs::normalized_score(data::mean_complete_episode_return(own), env.reference_returns());
   c.errors = algo::measure_model_errors(m.models, own, rs, shaping, own.size(), seed);
   c.ends_data = algo::measure_termination_agreement(m.models, ds, term, samples, seed);
   c.ends_policy = algo::measure_termination_agreement(m.models, own, term, own.size(), seed);
