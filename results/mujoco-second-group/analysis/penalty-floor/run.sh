@@ -7,7 +7,7 @@ set -e
 B=${SDV_FIT_INFO:-build/examples/sdv_fit_info}
 O=results/mujoco-second-group/analysis/penalty-floor
 R=/work/runs/mujoco-second-group/runs
-for s in 0 1; do
+for s in 0 1 2; do
   $B --models $R/walker2d-medium-replay/sdv/s$s/seed$s/fit.bin \
      --dataset /work/runs/datasets-walker-s1000-seed1/walker2d-medium-replay.hdf5 \
      --policy $R/walker2d-medium-replay/sdv/s$s/seed$s/policy.bin --policy-steps 10000 \
