@@ -7,15 +7,13 @@ set -e
 B=${SDV_FIT_INFO:-build/examples/sdv_fit_info}
 O=results/mujoco-second-group/analysis/penalty-floor
 R=/work/runs/mujoco-second-group/runs
-for s in 0 1 2; do
-  $B --models $R/walker2d-medium-replay/sdv/s$s/seed$s/fit.bin \
-     --dataset /work/runs/datasets-walker-s1000-seed1/walker2d-medium-replay.hdf5 \
-     --policy $R/walker2d-medium-replay/sdv/s$s/seed$s/policy.bin --policy-steps 10000 \
-     --json $O/walker2d-mr-sdv-s$s.json > $O/walker2d-mr-sdv-s$s.txt
-done
-for s in 0 1 2; do
-  $B --models $R/hopper-medium-replay/sdv/s$s/seed$s/fit.bin \
-     --dataset /work/runs/datasets-hopper-spread-mr/hopper-medium-replay.hdf5 \
-     --policy $R/hopper-medium-replay/sdv/s$s/seed$s/policy.bin --policy-steps 10000 \
-     --json $O/hopper-mr-sdv-s$s.json > $O/hopper-mr-sdv-s$s.txt
+# TASK:DATASET:SEEDS
+for job in walker2d-medium-replay:/work/runs/datasets-walker-s1000-seed1:0,1,2 \
+           hopper-medium-replay:/work/runs/datasets-hopper-spread-mr:0,1,2; do
+  task=${job%%:*}; rest=${job#*:}; data=${rest%%:*}; short=$(echo $task | sed 's/-medium-replay/-mr/')
+  for s in $(echo ${rest#*:} | tr , ' '); do
+    $B --models $R/$task/sdv/s$s/seed$s/fit.bin --dataset $data/$task.hdf5 \
+       --policy $R/$task/sdv/s$s/seed$s/policy.bin --policy-steps 10000 \
+       --json $O/$short-sdv-s$s.json > $O/$short-sdv-s$s.txt
+  done
 done
