@@ -1,8 +1,8 @@
 #!/bin/sh
 # The fit of each finished SDV run of the second group on its data and on its final policy's own
-# transitions (10 000 steps in the real environment, deterministic actions): sdv_fit_info of commit
-# 77c2815 (the --policy of 3c0e534), on the run directories of /work/runs/mujoco-second-group.
-# Seconds each. Then: python3 table.py > table.md
+# transitions (10 000 steps in the real environment, deterministic actions), on the run directories
+# of /work/runs/mujoco-second-group. sdv_fit_info built at commit 71f7bb9 (its --policy is 3c0e534's)
+# wrote these files byte for byte. Seconds each. Then: python3 table.py > table.md
 set -e
 B=${SDV_FIT_INFO:-build/examples/sdv_fit_info}
 O=results/mujoco-second-group/analysis/penalty-floor
